@@ -14,7 +14,7 @@ import json
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +27,7 @@ from shared.launcher import Launcher, free_port
 from shared.logs import setup_logging
 from shared.messages import RouteStart, RouteSummary, RoutingStatus, SimTruth
 from shared.scene import Scene, load_scene, parse_scene
-from shared.service_table import SERVICE_TABLE
+from shared.service_table import SERVICE_TABLE, ServiceSpec
 from shared.zenoh_config import client_config
 
 OVERRIDES: dict[str, tuple[str, str, type]] = {
@@ -71,18 +71,22 @@ async def route_once(
     cell: str = "route",
     env: dict[str, str] | None = None,
     on_status: Callable[[ZenohBus, RoutingStatus], None] | None = None,
+    specs: Sequence[ServiceSpec] = SERVICE_TABLE,
+    on_up: Callable[[Launcher, ZenohBus], Awaitable[None]] | None = None,
 ) -> tuple[RouteSummary, SimTruth | None]:
     """Bring the graph up on a free port, route `scene`, bring it down.
 
     `env` is added to every service's environment (e.g. RECORDER_OUTPUT_DIR);
-    `on_status` sees every RoutingStatus while the route runs (fault-injection tests).
+    `on_status` sees every RoutingStatus while the route runs (fault-injection tests);
+    `specs` are the services to run (the whole table by default); `on_up` runs once the
+    cell is up, before the route starts (e.g. to start fault injection).
     """
     with tempfile.TemporaryDirectory(prefix="cableroute-") as tmp:
         scene_file = Path(tmp) / "scene.yaml"
         scene_file.write_text(yaml.safe_dump(scene.model_dump(mode="json")))
         port = free_port()
         launcher = Launcher(
-            SERVICE_TABLE,
+            specs,
             cell=cell,
             port=port,
             extra_env={"CABLEROUTE_SCENE_FILE": str(scene_file), **(env or {})},
@@ -105,6 +109,8 @@ async def route_once(
                 truth = bus.subscribe(keys.topic("sim.truth").key(cell), SimTruth, latest_only=True)
                 start_key = keys.topic("routing.cmd.start").key(cell)
                 await bus.wait_for_subscribers(start_key, RouteStart, timeout_s=30)
+                if on_up is not None:
+                    await on_up(launcher, bus)
                 route_id = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
                 bus.publish(
                     start_key,
