@@ -5,16 +5,20 @@ its nodes' doubles) because the integration tests, the benchmark and a bench dem
 it, and tests are not an importable package.
 
 EGM: while RAPID "runs", a thread sends `EgmRobot` packets to the driver's address at
-`rate_hz` (250 Hz like the controller, deadline-paced), reads the `EgmSensor` targets that
-come back and moves the measured TCP towards the latest target with a first-order lag
-(time constant `lag_s`): p ← p + (1 − e^(−dt/τ)) (target − p) with dt the real time since
-the last packet, orientation by slerp with the same fraction. Stopping RAPID ends the
-stream, as `EGMRunPose` ending would.
+`rate_hz` (250 Hz like the controller, deadline-paced) and reads the `EgmSensor` targets
+that come back. What moves is pluggable (`Arm`): each cycle the arm gets the newest target
+that arrived in it, if any, and the cycle's real duration, and gives the measured TCP pose
+the next packet carries. By default (`LagArm`) the measured TCP moves towards the latest
+target with a first-order lag (time constant `lag_s`): p ← p + (1 − e^(−dt/τ)) (target − p)
+with dt the real time since the last packet, orientation by slerp with the same fraction;
+services/sim_devices plugs in the simulated cell instead. Stopping RAPID ends the stream,
+as `EGMRunPose` ending would.
 
 RWS 2.0 over plain HTTP (the client accepts http:// for exactly this): Basic
 authentication, the v=2.0 Accept and Content-Type checks, mastership, RAPID start / stop /
 resetpp, controller state, the event log, I/O signals (with a gripper that follows its
-command signals) and RAPID data writes. Faults can be injected: `fail_next`, `delay_s`,
+command signals: `Fingers`, by default `InstantFingers`, which reach the commanded opening
+at once) and RAPID data writes. Faults can be injected: `fail_next`, `delay_s`,
 `drop_stream`, `set_controller_state`, `add_event`.
 """
 
@@ -27,10 +31,11 @@ import secrets
 import socket
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from types import TracebackType
-from typing import Any
+from typing import Any, Protocol
 from urllib.parse import parse_qs, unquote, urlsplit
 
 import numpy as np
@@ -39,6 +44,7 @@ from abb_robot_client._egm_protobuf import egm_pb2  # type: ignore[import-untype
 from shared.arrays import F64Array
 
 GRIPPER_SIGNALS = ("AO_GripOpening_mm", "AO_GripForce_N", "DO_GripGo", "AI_GripOpening_mm")
+REQUESTS_KEPT = 10_000  # `FakeState.requests` keeps only the newest (a demo runs for hours)
 
 
 @dataclass
@@ -72,7 +78,7 @@ class FakeState:
     events: list[_Event] = field(default_factory=list)
     failures: list[_Failure] = field(default_factory=list)
     delay_s: float = 0.0
-    requests: list[str] = field(default_factory=list)
+    requests: deque[str] = field(default_factory=lambda: deque(maxlen=REQUESTS_KEPT))
 
 
 def _slerp_toward(q: F64Array, target: F64Array, frac: float) -> F64Array:
@@ -88,8 +94,80 @@ def _slerp_toward(q: F64Array, target: F64Array, frac: float) -> F64Array:
     return result
 
 
+class Arm(Protocol):
+    """The arm behind the fake controller, called from its EGM thread (under its lock)."""
+
+    def servo(self, position_m: F64Array, orientation_wxyz: F64Array) -> None:
+        """The newest EGM target of this cycle (m, wxyz); not called in a cycle without one."""
+        ...
+
+    def advance(self, dt_s: float) -> None:
+        """One EGM cycle of `dt_s` (real time, at most 0.1 s) has passed."""
+        ...
+
+    def pose(self) -> tuple[F64Array, F64Array]:
+        """The measured TCP pose now (m, wxyz)."""
+        ...
+
+
+class LagArm:
+    """The default arm: the measured TCP follows the latest target with a first-order lag."""
+
+    def __init__(self, position_m: F64Array, orientation_wxyz: F64Array, lag_s: float) -> None:
+        self.position_m = np.array(position_m, dtype=np.float64)
+        self.orientation_wxyz = np.array(orientation_wxyz, dtype=np.float64)
+        self.lag_s = lag_s
+        self._target_m = self.position_m.copy()
+        self._target_q = self.orientation_wxyz.copy()
+
+    def servo(self, position_m: F64Array, orientation_wxyz: F64Array) -> None:
+        """Remember the target."""
+        self._target_m, self._target_q = position_m, orientation_wxyz
+
+    def advance(self, dt_s: float) -> None:
+        """p ← p + (1 − e^(−dt/τ)) (target − p), orientation by slerp with that fraction."""
+        frac = 1.0 if self.lag_s <= 0 else 1.0 - math.exp(-dt_s / self.lag_s)
+        self.position_m = self.position_m + frac * (self._target_m - self.position_m)
+        self.orientation_wxyz = _slerp_toward(self.orientation_wxyz, self._target_q, frac)
+
+    def pose(self) -> tuple[F64Array, F64Array]:
+        """The lagged pose."""
+        return self.position_m.copy(), self.orientation_wxyz.copy()
+
+
+class Fingers(Protocol):
+    """The gripper behind the controller's I/O, called from the RWS threads (under its lock)."""
+
+    def command(self, opening_mm: float, force_n: float) -> None:
+        """A rising edge on the execute signal: move to `opening_mm` with at most `force_n`."""
+        ...
+
+    def opening_mm(self) -> float:
+        """The measured opening, mm (what the feedback input reads)."""
+        ...
+
+
+class InstantFingers:
+    """The default gripper: the feedback reads the commanded opening at once."""
+
+    def __init__(self, opening_mm: float = 20.0) -> None:
+        self._opening_mm = opening_mm
+
+    def command(self, opening_mm: float, force_n: float) -> None:
+        """Be there."""
+        self._opening_mm = opening_mm
+
+    def opening_mm(self) -> float:
+        """The last commanded opening."""
+        return self._opening_mm
+
+
 class FakeOmniCore:
-    """The fake controller; `async with` is not needed, it is a plain context manager."""
+    """The fake controller; `async with` is not needed, it is a plain context manager.
+
+    `arm` and `fingers` replace the built-in lagged arm (`lag_s`, `start_*`) and the instant
+    gripper; `rws_port` 0 picks a free port.
+    """
 
     def __init__(
         self,
@@ -102,10 +180,12 @@ class FakeOmniCore:
         username: str = "cableroute",
         password: str = "test-only",
         host: str = "127.0.0.1",
+        rws_port: int = 0,
+        arm: Arm | None = None,
+        fingers: Fingers | None = None,
     ) -> None:
         self.egm_target = egm_target
         self.period_s = 1.0 / rate_hz
-        self.lag_s = lag_s
         self.lock = threading.Lock()
         self.state = FakeState(
             signals={
@@ -115,16 +195,15 @@ class FakeOmniCore:
                 "AI_GripOpening_mm": 20.0,
             }
         )
-        self.position_m = (
-            np.array([0.4, 0.0, 0.3]) if start_position_m is None else np.array(start_position_m)
-        )
-        self.orientation_wxyz = (
+        self.arm: Arm = arm or LagArm(
+            np.array([0.4, 0.0, 0.3]) if start_position_m is None else np.array(start_position_m),
             np.array([0.0, 1.0, 0.0, 0.0])
             if start_orientation_wxyz is None
-            else np.array(start_orientation_wxyz)
+            else np.array(start_orientation_wxyz),
+            lag_s,
         )
-        self.target_position_m = self.position_m.copy()
-        self.target_orientation_wxyz = self.orientation_wxyz.copy()
+        self.fingers: Fingers = fingers or InstantFingers(self.state.signals["AI_GripOpening_mm"])
+        self.target_position_m, self.target_orientation_wxyz = self.arm.pose()
         self.packets_sent = 0
         self.targets_received = 0
         self.stream_dropped = False
@@ -136,7 +215,7 @@ class FakeOmniCore:
         self._egm_sock.bind((host, 0))
         self._egm_sock.setblocking(False)
         self._egm_thread = threading.Thread(target=self._egm_loop, name="fake-egm", daemon=True)
-        self._http = ThreadingHTTPServer((host, 0), self._handler_class())
+        self._http = ThreadingHTTPServer((host, rws_port), self._handler_class())
         self._http.daemon_threads = True
         self._http_thread = threading.Thread(
             target=self._http.serve_forever, kwargs={"poll_interval": 0.05}, daemon=True
@@ -223,18 +302,18 @@ class FakeOmniCore:
     def measured_pose(self) -> tuple[F64Array, F64Array]:
         """The fake robot's TCP pose now (m, wxyz)."""
         with self.lock:
-            return self.position_m.copy(), self.orientation_wxyz.copy()
+            return self.arm.pose()
 
     # -- EGM -------------------------------------------------------------------------------
 
-    def _egm_packet(self) -> bytes:
+    def _egm_packet(self, position_m: F64Array, orientation_wxyz: F64Array) -> bytes:
         msg = egm_pb2.EgmRobot()
         self._seq += 1
         msg.header.seqno = self._seq
         msg.header.tm = int((time.monotonic() - self._t0) * 1000) & 0xFFFFFFFF
         msg.header.mtype = egm_pb2.EgmHeader.MessageType.Value("MSGTYPE_DATA")
         for pose, pos, quat in (
-            (msg.feedBack.cartesian, self.position_m, self.orientation_wxyz),
+            (msg.feedBack.cartesian, position_m, orientation_wxyz),
             (msg.planned.cartesian, self.target_position_m, self.target_orientation_wxyz),
         ):
             pose.pos.x, pose.pos.y, pose.pos.z = (float(v) * 1000.0 for v in pos)
@@ -252,12 +331,14 @@ class FakeOmniCore:
         data: bytes = msg.SerializeToString()
         return data
 
-    def _read_targets(self) -> None:
+    def _read_targets(self) -> bool:
+        """Take every target that came in; True if there was one."""
+        got = False
         while True:
             try:
                 buf, _ = self._egm_sock.recvfrom(65536)
             except (BlockingIOError, ConnectionRefusedError):
-                return
+                return got
             sensor = egm_pb2.EgmSensor()
             sensor.ParseFromString(buf)
             if not sensor.planned.HasField("cartesian"):
@@ -267,6 +348,7 @@ class FakeOmniCore:
             q = np.array([c.orient.u0, c.orient.u1, c.orient.u2, c.orient.u3])
             self.target_orientation_wxyz = q / np.linalg.norm(q)
             self.targets_received += 1
+            got = True
 
     def _egm_loop(self) -> None:
         deadline = time.monotonic()
@@ -277,16 +359,15 @@ class FakeOmniCore:
             dt = min(now - last_tick, 0.1)  # the robot moves in real time, even if we stall
             last_tick = now
             with self.lock:
-                self._read_targets()
-                frac = 1.0 if self.lag_s <= 0 else 1.0 - math.exp(-dt / self.lag_s)
-                self.position_m = self.position_m + frac * (
-                    self.target_position_m - self.position_m
-                )
-                self.orientation_wxyz = _slerp_toward(
-                    self.orientation_wxyz, self.target_orientation_wxyz, frac
-                )
+                if self._read_targets():
+                    self.arm.servo(self.target_position_m, self.target_orientation_wxyz)
+                self.arm.advance(dt)
                 running = self.state.rapid_running
-                packet = self._egm_packet() if running and not self.stream_dropped else None
+                packet = (
+                    self._egm_packet(*self.arm.pose())
+                    if running and not self.stream_dropped
+                    else None
+                )
             if packet is not None:
                 try:
                     self._egm_sock.sendto(packet, self.egm_target)
@@ -423,7 +504,7 @@ class FakeOmniCore:
             rising = name == "DO_GripGo" and value >= 1.0 and s.signals[name] < 1.0
             s.signals[name] = value
             if rising:
-                s.signals["AI_GripOpening_mm"] = s.signals["AO_GripOpening_mm"]
+                self.fingers.command(s.signals["AO_GripOpening_mm"], s.signals["AO_GripForce_N"])
             return 204, None
         if path.startswith("/rw/rapid/symbol/RAPID/") and path.endswith("/data"):
             if not s.edit_master:
@@ -472,6 +553,8 @@ class FakeOmniCore:
             name = path[len("/rw/iosystem/signals/") :]
             if name not in s.signals:
                 return 404, {"code": -1073445859, "msg": f"signal {name} not found"}
+            if name == "AI_GripOpening_mm":
+                s.signals[name] = self.fingers.opening_mm()
             value = s.signals[name]
             lvalue = str(int(value)) if name.startswith("DO") else f"{value:g}"
             return 200, {

@@ -5,7 +5,10 @@ For tests, the benchmark and bench demos (`python -m services.tactile_gateway.dr
 
     counts = round(offset + load_n / gain + N(0, noise)), clipped to 0 .. full_scale
 
-with known offsets and gains (`truth`), so a calibration run can be checked against them.
+with known offsets and gains (`truth`: drawn from `seed`, or a given calibration), so a
+calibration run can be checked against them. The load comes from `set_load` and frames go
+out at `rate_hz` from the device's own thread (`start`), or a frame per `push(load)` when
+something else paces the device (services/sim_devices: one frame per simulated pad frame).
 Faults on demand: corrupt every n-th frame (one byte flipped), drop every n-th (its sequence
 number is used up, so the receiver sees a gap), delay every n-th (sent after the next one,
 so it arrives late), flag a pad unhealthy, pause.
@@ -30,7 +33,7 @@ from shared.arrays import F64Array
 
 
 class FakePads:
-    """A device thread sending frames at `rate_hz` (deadline-paced)."""
+    """A device thread sending frames at `rate_hz` (deadline-paced), or frames on `push`."""
 
     def __init__(
         self,
@@ -41,11 +44,12 @@ class FakePads:
         seed: int = 1,
         noise_counts: float = 1.5,
         first_seq: int = 0,
+        calibration: Calibration | None = None,
     ) -> None:
         if (target is None) == (send is None):
             raise ValueError("give exactly one of target=(host, port) or send=")
         rng = np.random.default_rng(seed)
-        self.truth = Calibration(
+        self.truth = calibration or Calibration(
             offset_counts=np.rint(rng.normal(600.0, 50.0, size=layout.SHAPE)),
             gain_n_per_count=0.002 * rng.uniform(0.8, 1.2, size=layout.SHAPE),
             full_scale_counts=FULL_SCALE_12_BIT,
@@ -126,6 +130,11 @@ class FakePads:
             self._load_n = np.broadcast_to(
                 np.asarray(load_n_per_taxel, dtype=np.float64), layout.SHAPE
             ).copy()
+
+    def push(self, load_n_per_taxel: F64Array | float) -> None:
+        """Set the load and send one frame now (a device paced by its source, not started)."""
+        self.set_load(load_n_per_taxel)
+        self._tick()
 
     def wait_sent(self, n: int, timeout_s: float) -> bool:
         """Block until `n` frames have been sent in total (False on timeout)."""
