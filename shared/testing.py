@@ -31,10 +31,12 @@ from shared.messages import (
     SimCommand,
     SimContact,
     SimEvent,
+    SimFaults,
     SimPadForces,
     SimRobotState,
     SimTruth,
     StopCommand,
+    StreamFaults,
     TactileFrame,
     TactileRaw,
 )
@@ -212,4 +214,5 @@ def example_messages(rng: np.random.Generator) -> list[Message]:
             clip_forces_n=rng.normal(size=(2, 3)),
         ),
         SimEvent(sim_time_s=1.0, kind="captured", clip=1),
+        SimFaults(robot=StreamFaults(drop=0.1, jitter_s=0.05), robot_fault="motor overheated"),
     ]

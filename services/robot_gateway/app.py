@@ -6,7 +6,8 @@ robot on its own — independent of the supervisor — when:
 - an operator stop arrives (`robot_gateway/cmd/stop`);
 - the supervisor's heartbeat is older than `deadman_s` while moving (deadman);
 - the measured TCP leaves the planned path by more than `max_deviation_m`;
-- the driver goes silent for `sample_timeout_s` or reports a fault;
+- the driver goes silent for `sample_timeout_s` or reports a fault (refusing every command
+  until the controller reports the fault cleared);
 - the service stops (in `finally`).
 Every command ends in exactly one `MotionOutcome` on `robot_gateway/outcome`.
 """
@@ -150,6 +151,10 @@ class Gateway:
             self.fault = sample.fault
             await self.stop_motion(f"robot fault: {sample.fault}", MotionStatus.FAULT)
             self.ctx.set_health(False, f"robot fault: {sample.fault}")
+        elif sample.fault is None and self.fault is not None:
+            log.warning("robot fault cleared", extra={"fault": self.fault})
+            self.fault = None  # the controller says it is fine again (e.g. EGM restarted)
+            self.status = MotionStatus.IDLE
         self._report_contacts(sample)
         m = self.motion
         if m is not None:

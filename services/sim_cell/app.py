@@ -8,6 +8,12 @@ forces averaged over the frame); at truth_rate_hz the ground truth `sim/truth`; 
 the gripper brings the right stretch of hose into it (`SimWorld.try_capture`), tried only
 while the TCP is within `capture_reach_m` of an uncaptured intermediate clip. If the
 physics falls behind real time the cycle is not made up (no bursts); overruns are counted.
+
+Like a robot controller's EGM link, the robot halts with a fault when the driver sends no
+command for `link_timeout_s` while it moves; the next command clears that fault. Faults
+for tests (`services/sim_cell/faults.py`: dropped, delayed, duplicated, reordered or frozen
+`sim/robot` and `sim/pads` messages, a controller fault) come from the settings at start
+and from `sim/fault` while running.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ import math
 
 import numpy as np
 
+from services.sim_cell.faults import FaultyStream
 from services.sim_cell.settings import Settings
 from services.sim_cell.world import CableCaptured, CableLeftClip, SimWorld
 from shared import keys
@@ -27,6 +34,7 @@ from shared.messages import (
     SimCommand,
     SimContact,
     SimEvent,
+    SimFaults,
     SimPadForces,
     SimRobotState,
     SimTruth,
@@ -52,11 +60,48 @@ class SimCell:
         self.event_key = keys.topic("sim.event").key(cell)
         self.motion_id = 0
         self._near_logged: dict[int, float] = {}
+        self.robot_out: FaultyStream[SimRobotState] = FaultyStream(
+            np.random.default_rng([settings.seed, 1])
+        )
+        self.pads_out: FaultyStream[SimPadForces] = FaultyStream(
+            np.random.default_rng([settings.seed, 2])
+        )
+        self.robot_fault: str | None = None
+        self.link_fault: str | None = None
+        self.last_command_s = ctx.clock.monotonic()
+        self.set_faults(settings.faults)
+
+    def set_faults(self, faults: SimFaults) -> None:
+        """Inject these faults from now on."""
+        self.robot_out.set_faults(faults.robot)
+        self.pads_out.set_faults(faults.pads)
+        self.robot_fault = faults.robot_fault
+        if faults.robot_fault is not None:
+            self.world.stop()  # a controller fault stops the robot
+        log.warning(
+            "faults set",
+            extra={"faults": faults.model_dump(mode="json", exclude={"seq", "stamp_ns"})},
+        )
+
+    def check_link(self, now_s: float) -> None:
+        """Halt with a fault when the driver fell silent while the robot moves."""
+        silent_s = now_s - self.last_command_s
+        if not self.world.motion_done and silent_s > self.settings.link_timeout_s:
+            self.world.stop()
+            self.link_fault = f"command link lost: no command for {silent_s * 1000:.0f} ms"
+            self.ctx.counters["link_timeouts"] = self.ctx.counters.get("link_timeouts", 0) + 1
+            log.warning("robot halted", extra={"reason": self.link_fault})
 
     def apply(self, cmd: SimCommand) -> None:
         """Apply one command to the world; a bad command is logged and refused."""
         w = self.world
+        self.last_command_s = self.ctx.clock.monotonic()
+        self.link_fault = None  # the driver is back: like restarting EGM
         try:
+            if cmd.kind == "keepalive":
+                return
+            if self.robot_fault is not None and cmd.kind == "follow":
+                raise ValueError(f"robot fault: {self.robot_fault}")
             if cmd.kind == "halt":
                 w.stop()
             elif cmd.kind == "follow":
@@ -117,8 +162,9 @@ class SimCell:
             )
             for c in w.collisions()
         )
-        self.ctx.bus.publish(
-            self.robot_key,
+        now = self.ctx.clock.monotonic()
+        self.robot_out.offer(
+            now,
             SimRobotState(
                 sim_time_s=w.time_s,
                 tcp=Pose.of(pos, quat / np.linalg.norm(quat)),
@@ -126,18 +172,35 @@ class SimCell:
                 moving=not w.motion_done,
                 motion_id=self.motion_id,
                 contacts=contacts,
+                fault=self.robot_fault or self.link_fault,
             ),
-            reliable=False,
         )
 
     def publish_pads(self) -> None:
         """Pad forces averaged since the last frame."""
         forces = self.world.pad_forces(reset=True)
-        self.ctx.bus.publish(
-            self.pads_key,
+        self.pads_out.offer(
+            self.ctx.clock.monotonic(),
             SimPadForces(sim_time_s=self.world.time_s, forces_n=np.maximum(forces, 0.0)),
-            reliable=False,
         )
+
+    def send_due(self) -> None:
+        """Publish what the fault stages release now (everything, without faults)."""
+        now = self.ctx.clock.monotonic()
+        for state in self.robot_out.due(now):
+            self.ctx.bus.publish(self.robot_key, state, reliable=False)
+        for frame in self.pads_out.due(now):
+            self.ctx.bus.publish(self.pads_key, frame, reliable=False)
+        for name, stream in (("robot", self.robot_out), ("pads", self.pads_out)):
+            c = stream.counts
+            self.ctx.counters.update(
+                {
+                    f"{name}_dropped": c.dropped,
+                    f"{name}_duplicated": c.duplicated,
+                    f"{name}_reordered": c.reordered,
+                    f"{name}_frozen": c.frozen,
+                }
+            )
 
     def publish_truth(self) -> None:
         """The hose centreline and the clips holding it."""
@@ -212,6 +275,9 @@ async def run(ctx: ServiceContext) -> None:
     commands = ctx.bus.subscribe(
         keys.topic("sim.cmd").key(settings.cell), SimCommand, latest_only=False
     )
+    faults = ctx.bus.subscribe(
+        keys.topic("sim.fault").key(settings.cell), SimFaults, latest_only=False
+    )
     period = 1.0 / settings.robot_rate_hz
     steps = max(round(period / world.timestep_s), 1)
     # Frames are due on the simulation clock, so 100 Hz stays 100 Hz whatever the ratio
@@ -225,6 +291,9 @@ async def run(ctx: ServiceContext) -> None:
     while True:
         while (cmd := commands.try_recv()) is not None:
             cell.apply(cmd)
+        while (injected := faults.try_recv()) is not None:
+            cell.set_faults(injected)
+        cell.check_link(ctx.clock.monotonic())
         await asyncio.to_thread(world.step, steps)
         cell.try_captures()
         cell.publish_robot()
@@ -234,6 +303,7 @@ async def run(ctx: ServiceContext) -> None:
         if world.time_s >= next_truth_s - 1e-9:
             cell.publish_truth()
             next_truth_s += truth_period
+        cell.send_due()
         cell.publish_events()
         cycle += 1
         ctx.counters["cycles"] = cycle

@@ -8,6 +8,7 @@ from typing import ClassVar
 from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
+from shared.messages import SimFaults
 from shared.settings import ServiceSettings
 
 
@@ -34,3 +35,14 @@ class Settings(ServiceSettings):
         0.06, gt=0, description="a clip captures only while the TCP is this close to it"
     )
     tcp_start_height_m: float = Field(0.08, gt=0, description="start height above clip 1")
+    link_timeout_s: float = Field(
+        0.15,
+        gt=0,
+        description="no command from the robot driver this long while moving → halt with a "
+        "fault (EGM's communication timeout)",
+    )
+    faults: SimFaults = Field(
+        default_factory=SimFaults,
+        description="faults injected from the start (JSON in SIM_CELL_FAULTS); `sim/fault` "
+        "changes them while running",
+    )

@@ -25,9 +25,11 @@ from shared.messages.sim import (
     SimCommand,
     SimContact,
     SimEvent,
+    SimFaults,
     SimPadForces,
     SimRobotState,
     SimTruth,
+    StreamFaults,
 )
 from shared.messages.tactile import TactileFrame, TactileRaw
 
@@ -59,10 +61,12 @@ __all__ = [
     "SimCommand",
     "SimContact",
     "SimEvent",
+    "SimFaults",
     "SimPadForces",
     "SimRobotState",
     "SimTruth",
     "StopCommand",
+    "StreamFaults",
     "TactileFrame",
     "TactileRaw",
 ]

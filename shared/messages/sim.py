@@ -32,9 +32,14 @@ class SimContact(BaseModel):
 
 
 class SimCommand(Message):
-    """A command from the robot gateway's sim driver to the simulated robot."""
+    """A command from the robot gateway's sim driver to the simulated robot.
 
-    kind: Literal["follow", "halt", "gripper"]
+    Like EGM's communication timeout, the simulated robot halts with a fault when no
+    command (a `keepalive` at least) arrives for its link timeout while it moves; the next
+    command clears that fault.
+    """
+
+    kind: Literal["follow", "halt", "gripper", "keepalive"]
     motion_id: int = Field(0, ge=0)
     positions_m: Points3 | None = None
     orientations_wxyz: QuaternionPath | None = None
@@ -78,3 +83,26 @@ class SimEvent(Message):
     kind: Literal["captured", "left_clip", "collision"]
     clip: int | None = None
     detail: str = ""
+
+
+class StreamFaults(BaseModel):
+    """Faults injected on one of the simulated cell's output streams."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    drop: float = Field(0.0, ge=0, le=1, description="probability a message is lost")
+    delay_s: float = Field(0.0, ge=0, le=5, description="fixed delay of every message")
+    jitter_s: float = Field(0.0, ge=0, le=5, description="extra delay, uniform in [0, jitter]")
+    duplicate: float = Field(0.0, ge=0, le=1, description="probability a message is sent twice")
+    reorder: float = Field(0.0, ge=0, le=1, description="probability it swaps with the next")
+    frozen: bool = Field(False, description="the device stops answering: nothing is sent")
+
+
+class SimFaults(Message):
+    """The faults the simulated cell injects from now on (replaces the previous set)."""
+
+    robot: StreamFaults = StreamFaults()
+    pads: StreamFaults = StreamFaults()
+    robot_fault: str | None = Field(
+        None, max_length=200, description="the simulated controller reports this fault"
+    )

@@ -2,7 +2,9 @@
 
 counts = offset + force / gain + noise, rounded and clipped to the 12-bit range, with the
 offsets and gains of `simulated_calibration(seed)`, so the gateway's calibration runs
-exactly as on hardware.
+exactly as on hardware. A frame not newer than the last one on the simulation clock
+(duplicated or overtaken in transit) is dropped and counted, unless the clock went back by
+more than a second (the cell restarted).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from shared import keys
 from shared.bus import Subscription, ZenohBus
 from shared.errors import DriverError
 from shared.messages import SimPadForces
+from shared.ordering import NewerOnly
 
 
 class SimTactileDriver:
@@ -40,6 +43,7 @@ class SimTactileDriver:
         self._timeout_s = connect_timeout_s
         self._sub: Subscription[SimPadForces] | None = None
         self._seq = 0
+        self._order = NewerOnly()  # duplicated or overtaken frames are dropped
 
     async def open(self) -> None:
         """Wait for the simulated pads' stream."""
@@ -59,6 +63,8 @@ class SimTactileDriver:
         if self._sub is None:
             raise DriverError("driver not open")
         msg = await self._sub.recv()
+        while not self._order.accept(msg.sim_time_s):
+            msg = await self._sub.recv()
         counts = self._cal.offset_counts + msg.forces_n / self._cal.gain_n_per_count
         counts += self._rng.normal(0.0, self._noise, size=counts.shape)
         raw = np.clip(np.rint(counts), 0, self._cal.full_scale_counts).astype(np.int32)
