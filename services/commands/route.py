@@ -14,10 +14,12 @@ import json
 import sys
 import tempfile
 import time
+from asyncio import FIRST_COMPLETED
 from collections.abc import Awaitable, Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from shared import keys
@@ -120,17 +122,9 @@ async def route_once(
                         strategy="local-only" if strategy == "local-only" else "field",
                     ),
                 )
-                deadline = asyncio.get_running_loop().time() + timeout_s
-                while True:
-                    left = deadline - asyncio.get_running_loop().time()
-                    got = await asyncio.wait_for(_next_of(summaries, statuses), max(left, 0.0))
-                    if isinstance(got, RoutingStatus):
-                        if on_status is not None:
-                            on_status(bus, got)
-                        continue
-                    if got.route_id == route_id:
-                        summary = got
-                        break
+                summary = await _await_summary(
+                    bus, cell, route_id, summaries, statuses, timeout_s, on_status
+                )
                 if truth.received:
                     await asyncio.wait_for(truth.wait_received(truth.received + 1), 5)
                 return summary, truth.last
@@ -141,23 +135,74 @@ async def route_once(
             await cell_task
 
 
+def _supervisor_lost(route_id: str) -> RouteSummary:
+    """The summary of a route whose supervisor went away before it could say how it ended."""
+    return RouteSummary(
+        route_id=route_id,
+        outcome="aborted",
+        reason="a service missing or stale: the routing supervisor went away mid-route",
+        clips_inserted=(),
+        collisions=0,
+        max_bending_strain=0.0,
+        steps=0,
+        compute_s=0.0,
+        motion_s=0.0,
+        executed_path_m=np.zeros((0, 3)),
+    )
+
+
+async def _await_summary(
+    bus: ZenohBus,
+    cell: str,
+    route_id: str,
+    summaries: Subscription[RouteSummary],
+    statuses: Subscription[RoutingStatus],
+    timeout_s: float,
+    on_status: Callable[[ZenohBus, RoutingStatus], None] | None,
+) -> RouteSummary:
+    """The route's summary; statuses go to `on_status` meanwhile. A supervisor that dies
+    mid-route ends it as aborted (nobody else can say how it ended)."""
+    supervisor = bus.watch_alive(keys.alive(cell, keys.ROUTING_SUPERVISOR))
+    deadline = asyncio.get_running_loop().time() + timeout_s
+    while True:
+        left = deadline - asyncio.get_running_loop().time()
+        if left <= 0:
+            raise TimeoutError(f"no route summary within {timeout_s} s")
+        got = await _next_of(summaries, statuses, min(left, 0.1))
+        if got is None:
+            if not supervisor.alive:
+                return _supervisor_lost(route_id)
+        elif isinstance(got, RoutingStatus):
+            if on_status is not None:
+                on_status(bus, got)
+        elif got.route_id == route_id:
+            return got
+
+
 async def _next_of(
-    summaries: Subscription[RouteSummary], statuses: Subscription[RoutingStatus]
-) -> RouteSummary | RoutingStatus:
-    """The next summary, or else the next status, whichever comes first."""
+    summaries: Subscription[RouteSummary],
+    statuses: Subscription[RoutingStatus],
+    timeout_s: float,
+) -> RouteSummary | RoutingStatus | None:
+    """The next summary, or else the next status, whichever comes first (None: neither
+    within `timeout_s`). A summary is never lost: one received is always returned."""
     pending = summaries.try_recv()
     if pending is not None:
         return pending
     a = asyncio.ensure_future(summaries.recv())
     b = asyncio.ensure_future(statuses.recv())
-    done, rest = await asyncio.wait({a, b}, return_when=asyncio.FIRST_COMPLETED)
-    for task in rest:
-        task.cancel()
+    try:
+        done, _ = await asyncio.wait({a, b}, timeout=timeout_s, return_when=FIRST_COMPLETED)
+    finally:
+        a.cancel()
+        b.cancel()
     if a in done:
         if b in done:  # keep nothing lost: a status is only a progress report
             b.result()
         return a.result()
-    return b.result()
+    if b in done:
+        return b.result()
+    return None
 
 
 def summary_dict(summary: RouteSummary) -> dict[str, Any]:

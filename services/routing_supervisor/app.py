@@ -73,6 +73,7 @@ from shared.scene import Scene
 
 log = logging.getLogger("cableroute.routing_supervisor")
 M = TypeVar("M", bound=Message)
+R = TypeVar("R", bound=Message)
 S = RoutingState
 _FINAL_COMMAND = {
     CommandStatus.COMPLETED,
@@ -274,6 +275,8 @@ class Supervisor:
     def needed_services(self) -> set[str]:
         """The liveliness keys a route needs."""
         names = [keys.ROBOT_GATEWAY, keys.TACTILE_GATEWAY]
+        if self.s.require_recorder:
+            names.append(keys.RECORDER)
         r = self.route
         if r is not None and r.start.strategy == "field":
             names += [keys.SHAPE_ESTIMATOR, keys.FIELD_PLANNER]
@@ -380,8 +383,10 @@ class Supervisor:
             if left <= 0:
                 self.halt(f"{kind} {command_id} timed out")
                 raise Abort(AbortReason.MOTION_FAILED, f"{kind} {command_id}: no outcome")
+            if kind == "motion":
+                self.guard_motion(command_id)
             try:
-                out = await asyncio.wait_for(self.outcomes.recv(), left)
+                out = await asyncio.wait_for(self.outcomes.recv(), min(left, self.s.guard_period_s))
             except TimeoutError:
                 continue
             if out.command_id == command_id and out.kind == kind and out.status in _FINAL_COMMAND:
@@ -402,20 +407,51 @@ class Supervisor:
                     )
                 return out
 
+    def guard_motion(self, command_id: int) -> None:
+        """While a motion runs: stop it the moment an input goes stale or a service goes.
+
+        Raised as a transient abort (the detail says "stale"), so `move` holds and resumes
+        the rest of the path once everything is back.
+        """
+        now = self.now()
+        missing = self.needed_services() - self.presence.alive
+        why = None
+        if missing:
+            gone = ", ".join(sorted(keys.service_of_alive_key(k) for k in missing))
+            why = f"{gone} went away"
+        elif self.robot.age_s(now) > self.s.max_data_age_s:
+            why = f"robot state {self.robot.age_s(now):.2f} s old"
+        elif self.tactile.age_s(now) > self.s.max_data_age_s:
+            why = f"tactile frames {self.tactile.age_s(now):.2f} s old"
+        if why is not None:
+            self.halt(f"motion {command_id} held: {why}")
+            raise Abort(AbortReason.SERVICE_MISSING, f"stale while moving: {why}")
+
     async def move(
         self, poses: list[TcpPose] | tuple[TcpPose, ...], speed_m_s: float, what: str
     ) -> tuple[F64Array, F64Array]:
         """Execute linear moves through `poses`; the executed path (positions, quats).
 
-        A motion the robot gateway stopped on its own because the data went stale (its
-        deadman, or a silent driver) is not a failure of the route: hold until the data is
-        fresh again and send the rest of the path (at most `max_resumes` times).
+        A motion stopped because the data went stale or a service went away (the robot
+        gateway's deadman or silent driver, or this supervisor's own guard) is not a
+        failure of the route: hold until everything is fresh again and send the rest of the
+        path (at most `max_resumes` times) — but only if the TCP is still where the motion
+        stopped: a robot that moved meanwhile (a restarted cell) ends the route.
         """
         start = len(self.trace_p)
         t0 = self.now()
         remaining = list(poses)
+        held_at: F64Array | None = None
         for attempt in range(self.s.max_resumes + 1):
             state = await self.fresh(self.robot, "robot state")
+            if held_at is not None:
+                moved = float(np.linalg.norm(state.tcp.position_m - held_at))
+                if moved > self.s.resume_tolerance_m:
+                    raise Abort(
+                        AbortReason.MOTION_FAILED,
+                        f"the TCP is {moved * 1000:.0f} mm from where the motion was held: "
+                        "not resuming",
+                    )
             remaining = _ahead_of(remaining, state.tcp.position_m)
             try:
                 await self._move_once(remaining, speed_m_s, state)
@@ -424,6 +460,8 @@ class Supervisor:
                 transient = any(w in abort.detail for w in ("stale", "deadman", "no fresh"))
                 if not transient or attempt == self.s.max_resumes:
                     raise
+                seen = self.robot.last
+                held_at = state.tcp.position_m if seen is None else seen.tcp.position_m
                 log.warning(
                     "motion interrupted, resuming on fresh data",
                     extra={"what": what, "detail": abort.detail},
@@ -483,16 +521,15 @@ class Supervisor:
             warm_start_m=r.nodes_m,  # the previous estimate: a few Newton steps, not twenty
         )
         key = keys.query("shape.request").key(self.cell)
-        timeout = self.s.request_timeout_s
         try:
             try:
-                shape = await self.ctx.bus.request(key, req, CableShape, timeout_s=timeout)
+                shape = await self.ask(key, req, CableShape)
             except RequestError as exc:
                 if req.warm_start_m is None or "converge" not in exc.detail:
                     raise
                 log.info("warm-started estimate did not converge: solving cold")
                 cold = req.model_copy(update={"warm_start_m": None})
-                shape = await self.ctx.bus.request(key, cold, CableShape, timeout_s=timeout)
+                shape = await self.ask(key, cold, CableShape)
         except RequestError as exc:
             raise Abort(AbortReason.IMPOSSIBLE, f"shape estimate: {exc.detail}") from None
         except BusError as exc:
@@ -509,6 +546,21 @@ class Supervisor:
                     f"clip {clip_index + 1} would hold {pull:.2f} N > {limit:.2f} N",
                 )
         return CableCurve(shape.nodes_m)
+
+    async def ask(self, key: str, req: Message, model: type[R], attempts: int = 3) -> R:
+        """A request; if it gets no reply (its service killed or restarting), hold until
+        every service is back and ask again, with a short backoff (the liveliness of a
+        service killed mid-request can take a moment to go)."""
+        for attempt in range(1, attempts):
+            try:
+                return await self.ctx.bus.request(
+                    key, req, model, timeout_s=self.s.request_timeout_s
+                )
+            except BusError as exc:
+                log.warning("no reply, holding to ask again", extra={"key": key, "error": str(exc)})
+                await asyncio.sleep(0.1 * attempt)
+                await self.fresh(self.robot, "services")
+        return await self.ctx.bus.request(key, req, model, timeout_s=self.s.request_timeout_s)
 
     def _consistent_sbar(self, r: Route, tcp: TcpPose) -> float:
         """s̄ kept within what the geometry allows.
@@ -559,12 +611,7 @@ class Supervisor:
             gripper=r.scene.planner.gripper,
         )
         try:
-            result = await self.ctx.bus.request(
-                keys.query("plan.request").key(self.cell),
-                req,
-                PlanResult,
-                timeout_s=self.s.request_timeout_s,
-            )
+            result = await self.ask(keys.query("plan.request").key(self.cell), req, PlanResult)
         except RequestError as exc:
             raise Abort(AbortReason.IMPOSSIBLE, f"plan: {exc.detail}") from None
         except BusError as exc:

@@ -19,7 +19,24 @@ class Settings(ServiceSettings):
     # The robot gateway's deadman watches this heartbeat: keep it well under its 100 ms.
     heartbeat_period_s: float = Field(0.02, gt=0)
     max_data_age_s: float = Field(0.3, gt=0, description="never move on older data")
-    hold_timeout_s: float = Field(5.0, gt=0, description="stale inputs this long → abort")
+    hold_timeout_s: float = Field(
+        10.0,
+        gt=0,
+        description="stale inputs or a missing service this long → abort (long enough for "
+        "the launcher or systemd to restart a service)",
+    )
+    require_recorder: bool = Field(
+        True, description="hold while the recorder is missing: every run is recorded"
+    )
+    guard_period_s: float = Field(
+        0.02, gt=0, description="while moving, check inputs and services this often"
+    )
+    resume_tolerance_m: float = Field(
+        0.025,
+        gt=0,
+        description="resume a held motion only if the TCP is this close to where it stopped "
+        "(the robot gateway's link timeout lets it coast a little)",
+    )
     request_timeout_s: float = Field(10.0, gt=0)
     motion_timeout_margin_s: float = Field(5.0, gt=0)
     waypoint_spacing_m: float = Field(0.01, gt=0, description="goal-pose spacing of moves")
