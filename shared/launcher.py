@@ -2,10 +2,14 @@
 
 Starts a Zenoh router inside this process (mode "router", listening on 127.0.0.1 only),
 then every service of the table as its own process (a client of that router), in order.
-Each child gets its own notify socket, exactly like systemd's `Type=notify`: a service
-counts as up only once it sends READY=1. A crashed child is restarted up to its limit
-within a window; past that the whole cell is stopped. On SIGINT/SIGTERM the services stop
-in reverse order (SIGTERM, then SIGKILL after their stop timeout).
+With `external_router` it opens no router: the children connect to that endpoint (a router
+run as its own process, `python -m services.router`, or on another host). With
+`command_prefix` every child runs under that command (e.g. `ip netns exec HOST`, a test
+host in a network namespace). Each child gets its own notify socket, exactly like
+systemd's `Type=notify`: a service counts as up only once it sends READY=1. A crashed
+child is restarted up to its limit within a window; past that the whole cell is stopped.
+On SIGINT/SIGTERM the services stop in reverse order (SIGTERM, then SIGKILL after their
+stop timeout).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import os
 import signal
 import socket
 import sys
+import tempfile
 import time
 from collections.abc import AsyncIterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -62,16 +67,26 @@ class Launcher:
         specs: Sequence[ServiceSpec],
         *,
         cell: str,
-        port: int,
+        port: int | None = None,
         extra_env: dict[str, str] | None = None,
         ready_timeout_s: float = 30.0,
         router_conf: zenoh.Config | None = None,
         child_env: Mapping[str, Mapping[str, str]] | None = None,
+        external_router: str | None = None,
+        command_prefix: Sequence[str] = (),
     ) -> None:
+        if (port is None) == (external_router is None):
+            raise ValueError("give either a port for the in-process router or external_router")
+        if external_router is not None and router_conf is not None:
+            raise ValueError(
+                "router_conf configures the in-process router: not with external_router"
+            )
         self.specs = tuple(specs)
         self.cell = cell
         self.port = port
-        self.endpoint = f"tcp/127.0.0.1:{port}"
+        self.external_router = external_router
+        self.endpoint = external_router or f"tcp/127.0.0.1:{port}"
+        self.command_prefix = tuple(command_prefix)
         self.extra_env = dict(extra_env or {})
         self.ready_timeout_s = ready_timeout_s
         # A router configuration listening on self.endpoint (None: open, no auth), and
@@ -80,6 +95,9 @@ class Launcher:
         self.child_env = {name: dict(env) for name, env in (child_env or {}).items()}
         self.children = {s.name: Child(s) for s in self.specs}
         self._router: zenoh.Session | None = None
+        # Abstract notify sockets belong to a network namespace: a child run under a
+        # command prefix (another namespace) gets a socket file in a private directory.
+        self._notify_dir: tempfile.TemporaryDirectory[str] | None = None
         self._failed: str | None = None
         self._wake = asyncio.Event()
         self.up = asyncio.Event()  # set once every service has sent READY=1
@@ -90,15 +108,22 @@ class Launcher:
         env.update(self.child_env.get(child.spec.name, {}))
         env["CABLEROUTE_CELL"] = self.cell
         env["CABLEROUTE_ZENOH_CONNECT"] = f'["{self.endpoint}"]'
-        address = f"@cableroute-{os.getpid()}-{child.spec.name}-{child.starts}"
-        env["NOTIFY_SOCKET"] = address
+        env["NOTIFY_SOCKET"] = self._notify_address(child)
         env.pop("WATCHDOG_USEC", None)
         env.pop("WATCHDOG_PID", None)
         return env
 
+    def _notify_address(self, child: Child) -> str:
+        name = f"{child.spec.name}-{child.starts}"
+        if not self.command_prefix:
+            return f"@cableroute-{os.getpid()}-{name}"
+        if self._notify_dir is None:
+            self._notify_dir = tempfile.TemporaryDirectory(prefix="cableroute-notify-")
+        return os.path.join(self._notify_dir.name, f"{name}.sock")
+
     def _listen(self, child: Child, address: str) -> None:
         sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM | socket.SOCK_CLOEXEC)
-        sock.bind("\0" + address[1:])
+        sock.bind("\0" + address[1:] if address.startswith("@") else address)
         sock.setblocking(False)
         child.sock = sock
         loop = asyncio.get_running_loop()
@@ -125,7 +150,11 @@ class Launcher:
         self._listen(child, env["NOTIFY_SOCKET"])
         child.starts += 1
         child.process = await asyncio.create_subprocess_exec(
-            sys.executable, *child.spec.argv, env=env, preexec_fn=_die_with_parent
+            *self.command_prefix,
+            sys.executable,
+            *child.spec.argv,
+            env=env,
+            preexec_fn=_die_with_parent,
         )
         log.info("started", extra={"service": child.spec.name, "pid": child.process.pid})
         try:
@@ -180,9 +209,14 @@ class Launcher:
 
     async def run(self, stop: asyncio.Event) -> int:
         """Bring the cell up, supervise it until `stop` is set, bring it down; exit code."""
-        conf = self.router_conf if self.router_conf is not None else router_config([self.endpoint])
-        self._router = await asyncio.to_thread(zenoh.open, conf)
-        log.info("router up", extra={"endpoint": self.endpoint})
+        if self.external_router is None:
+            conf = (
+                self.router_conf if self.router_conf is not None else router_config([self.endpoint])
+            )
+            self._router = await asyncio.to_thread(zenoh.open, conf)
+            log.info("router up", extra={"endpoint": self.endpoint})
+        else:
+            log.info("external router", extra={"endpoint": self.endpoint})
         watchers: list[asyncio.Task[None]] = []
         code = 0
         try:
@@ -208,8 +242,13 @@ class Launcher:
                 await self._stop(child)
             for task in watchers:
                 task.cancel()
-            self._router.close()  # type: ignore[no-untyped-call]
-            log.info("router down")
+            if self._router is not None:
+                self._router.close()  # type: ignore[no-untyped-call]
+                self._router = None
+                log.info("router down")
+            if self._notify_dir is not None:
+                self._notify_dir.cleanup()
+                self._notify_dir = None
         return code
 
 
@@ -228,9 +267,23 @@ async def running_cell(
     cell: str,
     extra_env: dict[str, str] | None = None,
     up_timeout_s: float = 180.0,
+    external_router: str | None = None,
+    command_prefix: Sequence[str] = (),
+    child_env: Mapping[str, Mapping[str, str]] | None = None,
 ) -> AsyncIterator[Launcher]:
-    """A cell up on a free port for the `async with` block; stopped cleanly after it."""
-    launcher = Launcher(specs, cell=cell, port=free_port(), extra_env=extra_env)
+    """A cell up for the `async with` block, stopped cleanly after it.
+
+    Its own router on a free port, or the children joined to `external_router`.
+    """
+    launcher = Launcher(
+        specs,
+        cell=cell,
+        port=free_port() if external_router is None else None,
+        extra_env=extra_env,
+        child_env=child_env,
+        external_router=external_router,
+        command_prefix=command_prefix,
+    )
     stop = asyncio.Event()
     task = asyncio.create_task(launcher.run(stop))
     up = asyncio.create_task(launcher.up.wait())

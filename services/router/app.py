@@ -4,9 +4,12 @@ It loads the router's JSON5 file (deploy/zenoh/router.json5, made by `cableroute
 zenoh`), takes the credentials dictionary and the TLS key from `$CREDENTIALS_DIRECTORY`
 (`credentials.txt`, `router.key`) when systemd passes them (`LoadCredential=`), opens
 the session, sends READY=1 and feeds the watchdog from the event loop while the session is
-open. SIGTERM/SIGINT: STOPPING=1, close,
-exit 0. A bad configuration (unreadable file, not a router, missing dictionary) exits 78
-(EX_CONFIG, not retried); a session that cannot open (port taken) exits 1.
+open. `--listen` replaces the file's endpoints; `--connect` links this router to another
+router (a cell across hosts: the robot side's own router joined to the cell's router, so
+the robot side keeps talking to itself when the link between the hosts fails).
+SIGTERM/SIGINT: STOPPING=1, close, exit 0. A bad configuration (unreadable file, not a
+router, missing dictionary) exits 78 (EX_CONFIG, not retried); a session that cannot open
+(port taken) exits 1.
 """
 
 from __future__ import annotations
@@ -43,8 +46,10 @@ TLS_KEY_KEY = "transport/link/tls/listen_private_key"
 PASSED_CREDENTIALS = ((DICTIONARY_FILE, DICTIONARY_KEY), (ROUTER_KEY_CREDENTIAL, TLS_KEY_KEY))
 
 
-def load_config(path: Path, listen: Sequence[str] = ()) -> zenoh.Config:
-    """The router's configuration from `path`, checked; `listen` replaces its endpoints."""
+def load_config(
+    path: Path, listen: Sequence[str] = (), connect: Sequence[str] = ()
+) -> zenoh.Config:
+    """The router's configuration from `path`, checked; `listen`/`connect` replace its endpoints."""
     try:
         conf = zenoh.Config.from_file(str(path))
     except (OSError, zenoh.ZError) as exc:
@@ -53,6 +58,8 @@ def load_config(path: Path, listen: Sequence[str] = ()) -> zenoh.Config:
         raise ConfigError(f'{path}: mode must be "router"')
     if listen:
         conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
+    if connect:
+        conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
     if not json.loads(conf.get_json("listen/endpoints")):
         raise ConfigError(f"{path}: listen/endpoints is empty")
     cred_dir = os.environ.get(CREDENTIALS_DIRECTORY_ENV)
@@ -113,6 +120,12 @@ def _parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--listen", action="append", default=[], help="endpoint to listen on (replaces the file's)"
     )
+    parser.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        help="another router to link to (replaces the file's connect endpoints)",
+    )
     parser.add_argument("--log-format", choices=("json", "text"), default="json")
     return parser.parse_args(argv)
 
@@ -124,7 +137,7 @@ def main(argv: list[str] | None = None) -> NoReturn:
     try:
         if not args.config:
             raise ConfigError(f"no router configuration: pass --config or set ${CONFIG_ENV}")
-        conf = load_config(Path(args.config), args.listen)
+        conf = load_config(Path(args.config), args.listen, args.connect)
     except ConfigError as exc:
         log.error("bad configuration", extra={"error": str(exc)})
         sys.exit(EXIT_CONFIG)
