@@ -1,0 +1,339 @@
+"""The cell on two hosts joined only through Zenoh: a route across, and the link cut.
+
+Two Linux network namespaces are the two hosts, joined by a veth pair on private
+addresses. The planning host runs the cell's router (listening on its veth address) and
+the recorder, estimator, planner and supervisor; the robot host runs its own router,
+linked to the cell's router across the veth, and the sim cell and both gateways as its
+clients. The robot side needs a router of its own: with the gateways talking to the sim
+cell (or the robot controller) through a router on the other host, a cut link would also
+cut the gateway from the robot it has to stop. Each launcher runs its children under
+`ip netns exec HOST`; the test's own sessions reach each host's router over a Unix socket
+(a file, not in any network namespace), like a console on that host.
+
+Without root, without `ip` or where `ip netns add` fails, the tests skip with the reason.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import AsyncIterator, Awaitable, Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from services.router.process import RouterProcess
+from shared import keys
+from shared.bus import Subscription, ZenohBus
+from shared.launcher import running_cell
+from shared.messages import (
+    CommandStatus,
+    MotionOutcome,
+    RouteStart,
+    RouteSummary,
+    RoutingStatus,
+    SimRobotState,
+    SimTruth,
+)
+from shared.scene import Scene, load_scene
+from shared.service_table import SERVICE_TABLE
+from shared.zenoh_config import client_config
+
+pytestmark = [pytest.mark.e2e, pytest.mark.slow]
+
+REPO = Path(__file__).resolve().parents[2]
+SCENARIO = REPO / "deploy" / "scenarios" / "default.yaml"
+ROBOT_SIDE = ("sim_cell", "tactile_gateway", "robot_gateway")
+PLANNING_SIDE = ("recorder", "shape_estimator", "field_planner", "routing_supervisor")
+PLANNING_IP = "10.77.0.1"
+ROBOT_IP = "10.77.0.2"
+PORT = 7447
+DEADMAN_S = 0.1  # the robot gateway's deadman_s (its default, set here explicitly)
+SUPERVISOR_BEAT_S = 0.02  # the supervisor's heartbeat period (its default)
+SAMPLE_PERIOD_S = 0.004  # sim/robot at 250 Hz: the gateway checks the deadman per sample
+ROUTE_TIMEOUT_S = 300.0
+
+
+@dataclass(frozen=True)
+class Hosts:
+    """Two network namespaces joined by a veth pair."""
+
+    planning: str
+    robot: str
+    planning_dev: str
+    robot_dev: str
+
+    @staticmethod
+    def exec_in(namespace: str) -> tuple[str, ...]:
+        """The command prefix that runs a program on that host."""
+        return ("ip", "netns", "exec", namespace)
+
+
+def _ip(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(["ip", *args], capture_output=True, text=True, timeout=10, check=False)
+
+
+def _why_no_namespaces() -> str | None:
+    if not sys.platform.startswith("linux"):
+        return "network namespaces are Linux only"
+    if shutil.which("ip") is None:
+        return "no `ip` command (iproute2)"
+    if os.geteuid() != 0:
+        return "creating network namespaces needs root"
+    return None
+
+
+def _make(hosts: Hosts) -> None:
+    """Both namespaces, the veth pair between them, addresses, links up; raise on failure."""
+    steps = [
+        ("netns", "add", hosts.planning),
+        ("netns", "add", hosts.robot),
+        ("link", "add", hosts.planning_dev, "type", "veth", "peer", "name", hosts.robot_dev),
+        ("link", "set", hosts.planning_dev, "netns", hosts.planning),
+        ("link", "set", hosts.robot_dev, "netns", hosts.robot),
+        ("-n", hosts.planning, "addr", "add", f"{PLANNING_IP}/24", "dev", hosts.planning_dev),
+        ("-n", hosts.robot, "addr", "add", f"{ROBOT_IP}/24", "dev", hosts.robot_dev),
+        ("-n", hosts.planning, "link", "set", "lo", "up"),
+        ("-n", hosts.robot, "link", "set", "lo", "up"),
+        ("-n", hosts.planning, "link", "set", hosts.planning_dev, "up"),
+        ("-n", hosts.robot, "link", "set", hosts.robot_dev, "up"),
+    ]
+    for step in steps:
+        done = _ip(*step)
+        if done.returncode != 0:
+            raise OSError(f"ip {' '.join(step)}: {done.stderr.strip()}")
+
+
+@pytest.fixture
+def hosts() -> Iterator[Hosts]:
+    """Two test hosts for the test; deleted (with the veth pair) whatever happens."""
+    reason = _why_no_namespaces()
+    if reason is not None:
+        pytest.skip(reason)
+    tag = str(os.getpid())
+    made = Hosts(f"cr-plan-{tag}", f"cr-robot-{tag}", f"crp{tag}", f"crr{tag}")
+    try:
+        try:
+            _make(made)
+        except (OSError, subprocess.SubprocessError) as exc:
+            pytest.skip(f"cannot make test hosts: {exc}")
+        yield made
+    finally:
+        _ip("link", "del", made.planning_dev)  # if it never moved into its namespace
+        for namespace in (made.planning, made.robot):
+            _ip("netns", "del", namespace)
+
+
+def _open_router_config(path: Path) -> Path:
+    """A router configuration without authentication: endpoints come on the command line."""
+    conf = {
+        "mode": "router",
+        "listen": {"endpoints": []},
+        "connect": {"endpoints": []},
+        "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
+        "transport": {"link": {"tx": {"lease": 1000}}},
+    }
+    path.write_text(json.dumps(conf, indent=1), encoding="utf-8")
+    return path
+
+
+@dataclass
+class Cell:
+    """The cell across both hosts: a console session on each host's router."""
+
+    name: str
+    planning: ZenohBus
+    robot: ZenohBus
+    cut: Callable[[], Awaitable[int]]
+
+
+@contextlib.asynccontextmanager
+async def two_host_cell(hosts: Hosts, work: Path, name: str) -> AsyncIterator[Cell]:
+    """Routers, then the robot side, then the planning side; all stopped after the block."""
+    sockets = Path(tempfile.mkdtemp(prefix="cr-"))  # short: a Unix socket path is <108 B
+    config = _open_router_config(work / "router.json5")
+    cell_router = RouterProcess(
+        config,
+        work,
+        listen=[f"tcp/{PLANNING_IP}:{PORT}", f"unixsock-stream/{sockets}/planning.sock"],
+        prefix=Hosts.exec_in(hosts.planning),
+        name="planning-router",
+    )
+    robot_router = RouterProcess(
+        config,
+        work,
+        listen=[f"tcp/127.0.0.1:{PORT}", f"unixsock-stream/{sockets}/robot.sock"],
+        connect=[f"tcp/{PLANNING_IP}:{PORT}"],
+        prefix=Hosts.exec_in(hosts.robot),
+        name="robot-router",
+    )
+    env = {
+        "CABLEROUTE_SCENE_FILE": str(SCENARIO),
+        "RECORDER_OUTPUT_DIR": str(work / "recordings"),
+        "ROBOT_GATEWAY_DEADMAN_S": str(DEADMAN_S),
+    }
+    by_name = {spec.name: spec for spec in SERVICE_TABLE}
+    assert set(ROBOT_SIDE) | set(PLANNING_SIDE) == set(by_name), "a service on neither host"
+
+    async def cut() -> int:
+        """Take the planning host's end of the veth down; the wall time (ns) just before."""
+        started_ns = time.time_ns()
+        down = await asyncio.create_subprocess_exec(
+            "ip", "-n", hosts.planning, "link", "set", hosts.planning_dev, "down"
+        )
+        assert await down.wait() == 0
+        return started_ns
+
+    try:
+        await cell_router.start()
+        await robot_router.start()
+        async with (
+            running_cell(
+                [by_name[n] for n in ROBOT_SIDE],
+                cell=name,
+                extra_env=env,
+                external_router=f"tcp/127.0.0.1:{PORT}",
+                command_prefix=Hosts.exec_in(hosts.robot),
+            ),
+            running_cell(
+                [by_name[n] for n in PLANNING_SIDE],
+                cell=name,
+                extra_env=env,
+                external_router=f"tcp/{PLANNING_IP}:{PORT}",
+                command_prefix=Hosts.exec_in(hosts.planning),
+            ),
+            await ZenohBus.open(
+                client_config([f"unixsock-stream/{sockets}/planning.sock"])
+            ) as planning,
+            await ZenohBus.open(client_config([f"unixsock-stream/{sockets}/robot.sock"])) as robot,
+        ):
+            yield Cell(name, planning, robot, cut)
+    finally:
+        await robot_router.stop()
+        await cell_router.stop()
+        shutil.rmtree(sockets, ignore_errors=True)
+
+
+async def _route(
+    cell: Cell, scene: Scene, on_status: Callable[[RoutingStatus], None] | None = None
+) -> tuple[RouteSummary, SimTruth | None]:
+    """Start a route from the planning host's console; its summary and the last truth."""
+    bus = cell.planning
+    summaries = bus.subscribe(
+        keys.topic("routing.summary").key(cell.name), RouteSummary, latest_only=False
+    )
+    statuses = bus.subscribe(
+        keys.topic("routing.status").key(cell.name), RoutingStatus, latest_only=False
+    )
+    truth = bus.subscribe(keys.topic("sim.truth").key(cell.name), SimTruth, latest_only=True)
+    start_key = keys.topic("routing.cmd.start").key(cell.name)
+    await bus.wait_for_subscribers(start_key, RouteStart, timeout_s=30)
+    route_id = f"two-hosts-{time.time_ns()}"
+    bus.publish(start_key, RouteStart(route_id=route_id, scene=scene, strategy="field"))
+
+    async def watch() -> None:
+        async for status in statuses:
+            if on_status is not None:
+                on_status(status)
+
+    watcher = asyncio.create_task(watch())
+    try:
+        async with asyncio.timeout(ROUTE_TIMEOUT_S):
+            async for summary in summaries:
+                if summary.route_id == route_id:
+                    break
+            if truth.received:  # a truth frame from after the summary
+                await asyncio.wait_for(truth.wait_received(truth.received + 1), 5)
+    finally:
+        watcher.cancel()
+    return summary, truth.last
+
+
+@pytest.mark.timeout(480)
+async def test_the_default_scenario_routes_across_the_link(hosts: Hosts, tmp_path: Path) -> None:
+    """What holds on every run (as tests/e2e/test_route.py), with the cell on two hosts."""
+    scene = load_scene(SCENARIO)
+    async with two_host_cell(hosts, tmp_path, "hosts") as cell:
+        summary, truth = await _route(cell, scene)
+    print(
+        f"\nacross the link: {summary.outcome}"
+        + (f" ({summary.reason})" if summary.reason else "")
+        + f", clips {list(summary.clips_inserted)}, collisions {summary.collisions},"
+        f" steps {summary.steps}, motion {summary.motion_s:.1f} s"
+    )
+    assert summary.collisions == 0
+    assert summary.steps >= 1
+    assert truth is not None
+    if summary.outcome == "routed":
+        assert summary.clips_inserted == (2,)
+        assert truth.captured == (True, True, True)
+    else:
+        allowed = ("cable lost", "planner stuck", "cable pulled out of a clip")
+        assert summary.reason.startswith(allowed), summary.reason
+        assert set(summary.clips_inserted) <= {2}
+
+
+async def _first(sub: Subscription[SimRobotState], moving: bool, after_ns: int) -> SimRobotState:
+    """The first simulated robot state stamped after `after_ns` with `moving` as given."""
+    while True:
+        state = await sub.recv()
+        if state.stamp_ns > after_ns and state.moving == moving:
+            return state
+
+
+@pytest.mark.timeout(480)
+async def test_cutting_the_link_mid_route_stops_the_robot(hosts: Hosts, tmp_path: Path) -> None:
+    """Cut while the robot moves: the gateway's deadman stops it, seen from the robot host."""
+    scene = load_scene(SCENARIO)
+    async with two_host_cell(hosts, tmp_path, "hosts-cut") as cell:
+        outcomes = cell.robot.subscribe(
+            keys.topic("robot.outcome").key(cell.name), MotionOutcome, latest_only=False
+        )
+        seen: list[str] = []
+        moving_status = asyncio.Event()
+
+        def on_status(status: RoutingStatus) -> None:
+            if not seen or seen[-1] != status.state:
+                seen.append(status.state)
+            if status.state == "moving":
+                moving_status.set()
+
+        route = asyncio.create_task(_route(cell, scene, on_status))
+        try:
+            try:
+                await asyncio.wait_for(moving_status.wait(), 120)
+            except TimeoutError:
+                pytest.fail(f"the supervisor never moved; its states: {seen}")
+            robot = cell.robot.subscribe(
+                keys.topic("sim.robot").key(cell.name), SimRobotState, latest_only=False
+            )
+            await asyncio.wait_for(_first(robot, True, 0), 10)  # the robot itself moves
+            cut_ns = await cell.cut()
+            stopped = await asyncio.wait_for(_first(robot, False, cut_ns), 5)
+            stop_s = (stopped.stamp_ns - cut_ns) / 1e9
+            async with asyncio.timeout(5):
+                async for outcome in outcomes:
+                    if (
+                        outcome.kind == "motion"
+                        and outcome.stamp_ns > cut_ns
+                        and outcome.status != CommandStatus.ACCEPTED
+                    ):
+                        break
+        finally:
+            route.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await route
+    print(
+        f"\nlink cut while moving: the robot stopped {stop_s:.3f} s later"
+        f" (gateway: {outcome.status.value}, {outcome.reason!r})"
+    )
+    assert outcome.reason.startswith("deadman"), outcome.reason
+    assert stop_s < DEADMAN_S + SUPERVISOR_BEAT_S + SAMPLE_PERIOD_S, stop_s
