@@ -389,6 +389,9 @@ class FakeOmniCore:
 
         class Handler(BaseHTTPRequestHandler):
             protocol_version = "HTTP/1.1"
+            # Headers and body go out as two writes: with Nagle's algorithm the body waits
+            # for the client's delayed ACK of the headers, 40 ms a request on Linux.
+            disable_nagle_algorithm = True
 
             def log_message(self, format: str, *args: Any) -> None:
                 """Quiet: the tests read `state.requests` instead."""
