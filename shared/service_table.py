@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 
 @dataclass(frozen=True)
@@ -51,6 +51,31 @@ SERVICE_TABLE: tuple[ServiceSpec, ...] = (
         after=("tactile_gateway", "robot_gateway", "shape_estimator", "field_planner"),
     ),
 )
+
+
+SIM_DEVICES = ServiceSpec(
+    "sim_devices",
+    "services.sim_devices",
+    "the simulated cell's devices (fake OmniCore, fake pads) for the hardware drivers",
+    after=("sim_cell",),
+)
+"""A test and demo device, not a service of a cell: in no systemd unit and no ACL."""
+
+
+def _behind_sim_devices(specs: tuple[ServiceSpec, ...]) -> tuple[ServiceSpec, ...]:
+    """The table with sim_devices right after sim_cell, and the gateways after sim_devices."""
+    rows: list[ServiceSpec] = []
+    for spec in specs:
+        behind = spec.after == ("sim_cell",)
+        rows.append(replace(spec, after=(SIM_DEVICES.name,)) if behind else spec)
+        if spec.name == "sim_cell":
+            rows.append(SIM_DEVICES)
+    return tuple(rows)
+
+
+HARDWARE_SIM_TABLE: tuple[ServiceSpec, ...] = _behind_sim_devices(SERVICE_TABLE)
+"""The simulated physics behind the hardware drivers: the gateways need a cell file that
+names the ABB and pads drivers and sim_devices' addresses (deploy/cells/sim-devices.yaml)."""
 
 
 def service(name: str) -> ServiceSpec:

@@ -1,0 +1,44 @@
+# The simulated cell behind the hardware drivers: the robot gateway runs its ABB driver
+# (EGM + RWS 2.0) and the tactile gateway its pads driver (UDP), both against the
+# simulated cell's devices (`python -m services.sim_devices`: a fake OmniCore and fake pads
+# on 127.0.0.1 fed by sim_cell). All three services read this file (CABLEROUTE_CELL_FILE),
+# so the devices listen where the drivers look. Relative paths are relative to the working
+# directory: run from the repository's root. No secrets here: the RWS password comes from
+# the environment (the drivers and the fake controller read the same variable).
+name: sim-devices
+robot:
+  driver: abb
+  rws:
+    base_url: http://127.0.0.1:18080          # the fake controller: plain HTTP on loopback
+    auth: basic
+    timeout_s: 2.0
+    credentials:
+      username: cableroute
+      password_env: CABLEROUTE_RWS_PASSWORD   # any value, set for every service
+  egm:
+    bind_host: 127.0.0.1                      # the driver listens here, the fake sends here
+    bind_port: 6510
+    stream_timeout_s: 0.1                     # 25 packets: the fake and the driver share a
+                                              # loaded machine with the physics (GoFa: 0.04)
+    connect_timeout_s: 5.0
+  tool:
+    name: tGripperPads
+    tcp_m: [0.0, 0.0, 0.182]
+    orientation_wxyz: [1.0, 0.0, 0.0, 0.0]
+    mass_kg: 0.9
+  gripper:                                    # the fake's signal names
+    opening_command: AO_GripOpening_mm
+    force_command: AO_GripForce_N
+    execute: DO_GripGo
+    opening_feedback: AI_GripOpening_mm
+    min_opening_m: 0.0
+    max_opening_m: 0.05                       # the simulated fingers' range
+    max_force_n: 20.0
+  max_rotation_rad_s: 0.5
+tactile:
+  driver: pads
+  udp: 127.0.0.1:5600                         # the gateway listens, the fake pads send here
+  calibration_file: deploy/cells/sim-devices-pads-calibration.yaml
+workspace:                                    # the simulated cell's box, as in sim.yaml
+  min_m: [0.25, -0.35, 0.02]
+  max_m: [0.75, 0.35, 0.45]

@@ -1,0 +1,3 @@
+from services.sim_devices.app import main
+
+main()
