@@ -87,6 +87,9 @@ _Q_RESENSE_M = 0.002
 _NEAR_TARGET_FRACTION = 0.3
 _OFF_CABLE_M = 0.005  # the estimator accepts a span taut within this
 _MAX_GAMMA_TURN_RAD = np.radians(10.0)
+# A motion stopped for one of these is held and resumed, not a failed route: the data went
+# stale, a service went away, or the controller's command link timed out (and came back).
+_TRANSIENT = ("stale", "deadman", "no fresh", "command link lost")
 
 
 class Abort(Exception):  # noqa: N818 (it is the route's outcome, not a program error)
@@ -308,6 +311,24 @@ class Supervisor:
             finally:
                 wait.cancel()
 
+    async def newer(self, sub: Subscription[M], what: str) -> M:
+        """A sample that arrives after now (HOLD while none comes, abort past the timeout)."""
+        target = sub.received + 1
+        wait = asyncio.ensure_future(sub.wait_received(target))
+        try:
+            done, _ = await asyncio.wait({wait}, timeout=self.s.guard_period_s * 5)
+            if not done:
+                r = self.route
+                resume = r.state if r is not None else S.IDLE
+                self.goto(S.HOLDING, f"waiting for new {what}")
+                done, _ = await asyncio.wait({wait}, timeout=self.s.hold_timeout_s)
+                if not done:
+                    raise Abort(AbortReason.SERVICE_MISSING, f"no new {what}")
+                self.goto(resume, f"new {what} again")
+        finally:
+            wait.cancel()
+        return await self.fresh(sub, what)
+
     async def new_frames(self, count: int) -> TactileFrame:
         """Wait for `count` tactile frames newer than now; the newest (fresh) one."""
         target = self.tactile.received + count
@@ -443,6 +464,7 @@ class Supervisor:
         remaining = list(poses)
         held_at: F64Array | None = None
         for attempt in range(self.s.max_resumes + 1):
+            await self.fresh(self.tactile, "tactile frames")  # the guard needs them too
             state = await self.fresh(self.robot, "robot state")
             if held_at is not None:
                 moved = float(np.linalg.norm(state.tcp.position_m - held_at))
@@ -457,7 +479,7 @@ class Supervisor:
                 await self._move_once(remaining, speed_m_s, state)
                 break
             except Abort as abort:
-                transient = any(w in abort.detail for w in ("stale", "deadman", "no fresh"))
+                transient = any(w in abort.detail for w in _TRANSIENT)
                 if not transient or attempt == self.s.max_resumes:
                     raise
                 seen = self.robot.last
@@ -466,6 +488,7 @@ class Supervisor:
                     "motion interrupted, resuming on fresh data",
                     extra={"what": what, "detail": abort.detail},
                 )
+                await self.newer(self.robot, "robot state")  # measured after the stop
         if self.route is not None:
             self.route.motion_s += self.now() - t0
         if len(self.trace_p) <= start:

@@ -36,10 +36,11 @@ class Settings(ServiceSettings):
     )
     tcp_start_height_m: float = Field(0.08, gt=0, description="start height above clip 1")
     link_timeout_s: float = Field(
-        0.15,
+        0.25,
         gt=0,
         description="no command from the robot driver this long while moving → halt with a "
-        "fault (EGM's communication timeout)",
+        "fault (EGM's communication timeout; 150 ms halted live drivers on a loaded 2-core "
+        "machine)",
     )
     faults: SimFaults = Field(
         default_factory=SimFaults,

@@ -1,0 +1,281 @@
+"""SIGKILL of each service in turn, mid-route, on the simulated cell (the whole graph).
+
+For each victim, while the robot slides along the cable: the robot is stopped within
+100 ms plus the time it takes to notice (stated per victim below), no motion is sent from
+then until the victim is back, the supervisor resumes once the launcher restarted the
+victim (or, for itself and the simulated cell, the route ends aborted with the reason),
+and the recording holds the run up to the fault. `pytest -s` prints the measured figures.
+
+How each loss is noticed (the detection time):
+- recorder, tactile gateway, shape estimator, field planner: their liveliness token goes
+  at once (the router sees the connection close); the supervisor's motion guard looks
+  every 20 ms and stops the robot: ≤ 50 ms;
+- routing supervisor: the robot gateway's deadman (heartbeat older than 100 ms);
+- robot gateway: the simulated controller's command-link timeout, 250 ms (EGM's);
+- sim cell: the robot itself is gone; the robot gateway reports the motion stopped when its
+  driver has been silent for 150 ms.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import os
+import signal
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from services.commands.recording import recording_info
+from services.commands.route import route_once
+from shared import keys
+from shared.bus import Presence, Subscription, ZenohBus
+from shared.launcher import Launcher
+from shared.messages import (
+    CommandStatus,
+    Empty,
+    Health,
+    MotionOutcome,
+    MotionRequest,
+    RoutingStatus,
+    SimRobotState,
+)
+from shared.scene import load_scene
+
+pytestmark = [pytest.mark.e2e, pytest.mark.slow]
+
+REPO = Path(__file__).resolve().parents[2]
+STOP_S = 0.1
+DETECTION_S = {
+    keys.RECORDER: 0.05,
+    keys.TACTILE_GATEWAY: 0.05,
+    keys.SHAPE_ESTIMATOR: 0.05,
+    keys.FIELD_PLANNER: 0.05,
+    keys.ROUTING_SUPERVISOR: 0.1 + 0.02,  # deadman + one heartbeat period
+    keys.ROBOT_GATEWAY: 0.25,
+    keys.SIM_CELL: 0.15,
+}
+# The supervisor may see the victim's token back a little before this probe does.
+SEEN_LATER_NS = 100_000_000
+# A SIGKILLed recorder loses what it had not flushed (every 0.5 s); a loaded 2-core machine
+# delays the recorder's writes, never its log times, by up to a few hundred ms.
+FLUSH_S = 0.5
+MAX_GAP_S = 0.3
+RESUMING = (
+    keys.RECORDER,
+    keys.TACTILE_GATEWAY,
+    keys.SHAPE_ESTIMATOR,
+    keys.FIELD_PLANNER,
+    keys.ROBOT_GATEWAY,
+)
+ROUTE_ENDINGS = ("cable lost", "planner stuck", "cable pulled out of a clip")
+
+
+@dataclass
+class KillProbe:
+    """Kill `victim` once, mid-motion, and time what follows.
+
+    Rides on `route_once` (`on_up` arms it, `on_status` sees the supervisor's states):
+    once the supervisor slides along the cable (state "moving", step ≥ 1) and the
+    simulated robot reports that it moves, it SIGKILLs the victim (its pid from its
+    health reply) and records, as the publishers' own wall-clock stamps: the first
+    `sim/robot` state after the kill that is not moving (the simulated controller's
+    clock, so the probe's own latency does not count), the robot gateway's stopped
+    motion outcome, the victim's return (its liveliness token again), every motion
+    request sent (its stamp and its data's), and the supervisor's states after the kill.
+    """
+
+    victim: str
+    cell: str
+    pid: int | None = None
+    killed_ns: int | None = None
+    stopped_ns: int | None = None
+    gateway_stopped_ns: int | None = None
+    gateway_stop_reason: str = ""
+    back_ns: int | None = None
+    motions: list[tuple[int, int]] = field(default_factory=list)  # (sent, data) stamps
+    states_after: list[str] = field(default_factory=list)
+    _moving: asyncio.Event = field(default_factory=asyncio.Event)
+    _armed: bool = False
+    _gone_seen: bool = False
+    _tasks: list[asyncio.Task[None]] = field(default_factory=list)
+
+    async def arm(self, launcher: Launcher, bus: ZenohBus) -> None:
+        """`on_up` hook: subscribe, and learn the victim's pid."""
+        del launcher
+        cell = self.cell
+        sim = bus.subscribe(
+            keys.topic("sim.robot").key(cell), SimRobotState, latest_only=False, depth=100_000
+        )
+        motions = bus.subscribe(
+            keys.topic("robot.cmd.motion").key(cell), MotionRequest, latest_only=False
+        )
+        outcomes = bus.subscribe(
+            keys.topic("robot.outcome").key(cell), MotionOutcome, latest_only=False
+        )
+        presence = bus.watch_alive(keys.alive(cell, self.victim))
+        health = await bus.request(
+            keys.health(self.victim).key(cell), Empty(), Health, timeout_s=10
+        )
+        self.pid = health.pid
+        self._tasks += [
+            asyncio.create_task(self._watch_robot(sim)),
+            asyncio.create_task(self._watch_motions(motions)),
+            asyncio.create_task(self._watch_outcomes(outcomes)),
+            asyncio.create_task(self._watch_back(presence)),
+        ]
+
+    def on_status(self, bus: ZenohBus, status: RoutingStatus) -> None:
+        """`on_status` hook: kill once the supervisor slides along the cable."""
+        del bus
+        if self.killed_ns is not None:
+            self.states_after.append(status.state)
+        elif status.state == "moving" and status.step >= 1 and not self._armed:
+            self._armed = True
+            self._moving.clear()
+            self._tasks.append(asyncio.create_task(self._kill_when_moving()))
+
+    async def _kill_when_moving(self) -> None:
+        with contextlib.suppress(TimeoutError):
+            await asyncio.wait_for(self._moving.wait(), 2.0)
+        if self.pid is None:
+            raise RuntimeError("probe not armed")
+        self.killed_ns = time.time_ns()
+        os.kill(self.pid, signal.SIGKILL)
+
+    async def _watch_robot(self, sim: Subscription[SimRobotState]) -> None:
+        while True:
+            state = await sim.recv()
+            if state.moving and self.killed_ns is None:
+                self._moving.set()
+            elif (
+                not state.moving
+                and self.killed_ns is not None
+                and self.stopped_ns is None
+                and state.stamp_ns > self.killed_ns
+            ):
+                self.stopped_ns = state.stamp_ns
+
+    async def _watch_motions(self, motions: Subscription[MotionRequest]) -> None:
+        while True:
+            req = await motions.recv()
+            self.motions.append((req.stamp_ns, req.data_stamp_ns))
+
+    async def _watch_outcomes(self, outcomes: Subscription[MotionOutcome]) -> None:
+        while True:
+            out = await outcomes.recv()
+            if (
+                self.killed_ns is not None
+                and self.gateway_stopped_ns is None
+                and out.kind == "motion"
+                and out.status in (CommandStatus.STOPPED, CommandStatus.FAULT)
+                and out.stamp_ns > self.killed_ns
+            ):
+                self.gateway_stopped_ns = out.stamp_ns
+                self.gateway_stop_reason = out.reason
+
+    async def _watch_back(self, presence: Presence) -> None:
+        token = keys.alive(self.cell, self.victim)
+        while True:
+            await presence.changed.wait()
+            presence.changed.clear()
+            gone_then_back = self.killed_ns is not None and token in presence.alive
+            if gone_then_back and self.back_ns is None and self._gone_seen:
+                self.back_ns = time.time_ns()
+            if self.killed_ns is not None and token not in presence.alive:
+                self._gone_seen = True
+
+    def close(self) -> None:
+        """Stop the watchers."""
+        for task in self._tasks:
+            task.cancel()
+
+    def motions_between(self, start_ns: int, end_ns: int | None) -> list[tuple[int, int]]:
+        """Motion requests sent in [start, end) (end None: to the end)."""
+        return [m for m in self.motions if m[0] >= start_ns and (end_ns is None or m[0] < end_ns)]
+
+
+@pytest.mark.timeout(420)
+@pytest.mark.parametrize("victim", list(DETECTION_S))
+async def test_sigkill_mid_route(victim: str, tmp_path: Path) -> None:
+    scene = load_scene(REPO / "deploy" / "scenarios" / "default.yaml")
+    cell = f"kill-{victim.replace('_', '-')}"
+    probe = KillProbe(victim, cell)
+    try:
+        summary, _ = await route_once(
+            scene,
+            "field",
+            timeout_s=300,
+            cell=cell,
+            env={
+                "RECORDER_OUTPUT_DIR": str(tmp_path),
+                "ROUTING_SUPERVISOR_HOLD_TIMEOUT_S": "30",
+            },
+            on_up=probe.arm,
+            on_status=probe.on_status,
+        )
+    finally:
+        probe.close()
+    killed = probe.killed_ns
+    assert killed is not None, "the route ended before the victim could be killed"
+
+    # The robot stopped in time (for the sim cell: the gateway said so in time).
+    stopped = probe.gateway_stopped_ns if victim == keys.SIM_CELL else probe.stopped_ns
+    assert stopped is not None, "no stop seen after the kill"
+    stop_s = (stopped - killed) / 1e9
+    back_s = None if probe.back_ns is None else (probe.back_ns - killed) / 1e9
+    print(
+        f"\nSIGKILL {victim}: robot stopped {stop_s * 1000:.0f} ms after the kill "
+        f"(bound {(DETECTION_S[victim] + STOP_S) * 1000:.0f} ms); back after "
+        f"{'-' if back_s is None else f'{back_s:.2f} s'}; "
+        f"route {summary.outcome} ({summary.reason or 'all clips in'})"
+    )
+    assert stop_s <= DETECTION_S[victim] + STOP_S
+
+    # No motion from the moment the loss can be noticed until the victim is back (one sent
+    # in the instant before reached no one or was stopped with the rest); none on stale
+    # data, ever.
+    noticed = killed + int(DETECTION_S[victim] * 1e9)
+    back = None if probe.back_ns is None else probe.back_ns - SEEN_LATER_NS
+    assert not probe.motions_between(noticed, back)
+    assert all(sent - data <= 0.3e9 for sent, data in probe.motions)
+
+    assert summary.collisions == 0
+    if victim in RESUMING:
+        assert "holding" in probe.states_after  # it held ...
+        assert probe.back_ns is not None  # ... until the launcher had the victim back ...
+        if summary.outcome == "aborted":  # ... and went on: no stale or missing abort
+            assert summary.reason.startswith(ROUTE_ENDINGS), summary.reason
+        else:
+            assert summary.clips_inserted == (2,)
+    elif victim == keys.ROUTING_SUPERVISOR:
+        assert summary.outcome == "aborted"
+        assert "routing supervisor went away" in summary.reason
+        assert not probe.motions_between(killed, None)  # the new one does not go on alone
+    else:  # the simulated cell restarted: a new world, nothing to resume
+        assert summary.outcome == "aborted"
+        assert summary.reason
+
+    _assert_recorded_up_to(tmp_path, cell, killed, FLUSH_S if victim == keys.RECORDER else 0.1)
+
+
+def _assert_recorded_up_to(folder: Path, cell: str, killed_ns: int, lost_s: float) -> None:
+    """The robot's 250 Hz stream is in the recording without a gap up to `lost_s` before
+    the kill."""
+    files = sorted(folder.glob("*.mcap"))
+    assert files, "no recording"
+    robot_key = keys.topic("sim.robot").key(cell)
+    times: list[int] = []
+    for path in files:  # the recorder's own death leaves a first file unfinished
+        info = recording_info(path)
+        for channel, _ in info.channels:
+            if channel.key == robot_key:
+                times += channel.log_times_ns
+    t = np.sort(np.asarray(times, dtype=np.int64))
+    before = t[(t > killed_ns - 2_000_000_000) & (t <= killed_ns)]
+    assert len(before) > 100, f"only {len(before)} robot states in the 2 s before the kill"
+    assert (killed_ns - before[-1]) / 1e9 < lost_s
+    assert np.diff(before).max() / 1e9 < MAX_GAP_S
