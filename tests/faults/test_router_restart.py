@@ -22,11 +22,10 @@ from pathlib import Path
 
 import pytest
 
-from services.router.process import RouterProcess
 from shared import keys
 from shared.bus import Subscription, ZenohBus
 from shared.errors import BusError, RequestError
-from shared.launcher import free_port, running_cell
+from shared.launcher import RouterProcess, free_port, running_cell
 from shared.messages import Empty, Health, Message, RobotState, SimRobotState, TactileFrame
 from shared.service_table import SERVICE_TABLE
 from shared.zenoh_acl import render_router_json5, users

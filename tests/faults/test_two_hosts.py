@@ -30,10 +30,9 @@ from pathlib import Path
 
 import pytest
 
-from services.router.process import RouterProcess
 from shared import keys
 from shared.bus import Subscription, ZenohBus
-from shared.launcher import running_cell
+from shared.launcher import RouterProcess, running_cell
 from shared.messages import (
     CommandStatus,
     MotionOutcome,
@@ -289,9 +288,24 @@ async def _first(sub: Subscription[SimRobotState], moving: bool, after_ns: int) 
             return state
 
 
+async def _a_motion_starting(sub: Subscription[SimRobotState]) -> None:
+    """Return as the simulated robot starts a motion (not near its end: cut there)."""
+    was_moving: bool | None = None
+    while True:
+        state = await sub.recv()
+        fresh = time.time_ns() - state.stamp_ns < 30_000_000  # not a backlog sample
+        if state.moving and was_moving is False and fresh:
+            return
+        was_moving = state.moving
+
+
 @pytest.mark.timeout(480)
 async def test_cutting_the_link_mid_route_stops_the_robot(hosts: Hosts, tmp_path: Path) -> None:
-    """Cut while the robot moves: the gateway's deadman stops it, seen from the robot host."""
+    """Cut as a motion starts: the gateway's deadman stops the robot, seen on its host.
+
+    Cut at the start of a motion, so that it is the deadman, not the motion's end, that
+    stops the robot (a cut near the end once saw the motion complete 9 ms later).
+    """
     scene = load_scene(SCENARIO)
     async with two_host_cell(hosts, tmp_path, "hosts-cut") as cell:
         outcomes = cell.robot.subscribe(
@@ -315,7 +329,7 @@ async def test_cutting_the_link_mid_route_stops_the_robot(hosts: Hosts, tmp_path
             robot = cell.robot.subscribe(
                 keys.topic("sim.robot").key(cell.name), SimRobotState, latest_only=False
             )
-            await asyncio.wait_for(_first(robot, True, 0), 10)  # the robot itself moves
+            await asyncio.wait_for(_a_motion_starting(robot), 60)
             cut_ns = await cell.cut()
             stopped = await asyncio.wait_for(_first(robot, False, cut_ns), 5)
             stop_s = (stopped.stamp_ns - cut_ns) / 1e9

@@ -8,10 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from services.router.process import RouterProcess
 from shared import keys
 from shared.bus import ZenohBus
-from shared.launcher import free_port
+from shared.launcher import RouterProcess, free_port
 from shared.messages import StopCommand
 from shared.zenoh_config import client_config
 
