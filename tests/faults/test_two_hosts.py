@@ -288,13 +288,17 @@ async def _first(sub: Subscription[SimRobotState], moving: bool, after_ns: int) 
             return state
 
 
-async def _a_motion_starting(sub: Subscription[SimRobotState]) -> None:
-    """Return as the simulated robot starts a motion (not near its end: cut there)."""
+async def _a_slide_starting(sub: Subscription[SimRobotState], states: list[str]) -> None:
+    """Return as the simulated robot starts a slide along the cable (the "moving" state).
+
+    A slide, not an alignment turn or a gripper step: those can end within the deadman
+    time, and then the motion's end, not the deadman, stops the robot.
+    """
     was_moving: bool | None = None
     while True:
         state = await sub.recv()
         fresh = time.time_ns() - state.stamp_ns < 30_000_000  # not a backlog sample
-        if state.moving and was_moving is False and fresh:
+        if state.moving and was_moving is False and fresh and states[-1] == "moving":
             return
         was_moving = state.moving
 
@@ -303,8 +307,9 @@ async def _a_motion_starting(sub: Subscription[SimRobotState]) -> None:
 async def test_cutting_the_link_mid_route_stops_the_robot(hosts: Hosts, tmp_path: Path) -> None:
     """Cut as a motion starts: the gateway's deadman stops the robot, seen on its host.
 
-    Cut at the start of a motion, so that it is the deadman, not the motion's end, that
-    stops the robot (a cut near the end once saw the motion complete 9 ms later).
+    Cut as a slide starts, so that it is the deadman, not the motion's end, that stops
+    the robot (cuts near a motion's end, or in a short one, saw it complete 9 and 29 ms
+    later).
     """
     scene = load_scene(SCENARIO)
     async with two_host_cell(hosts, tmp_path, "hosts-cut") as cell:
@@ -329,7 +334,7 @@ async def test_cutting_the_link_mid_route_stops_the_robot(hosts: Hosts, tmp_path
             robot = cell.robot.subscribe(
                 keys.topic("sim.robot").key(cell.name), SimRobotState, latest_only=False
             )
-            await asyncio.wait_for(_a_motion_starting(robot), 60)
+            await asyncio.wait_for(_a_slide_starting(robot, seen), 120)
             cut_ns = await cell.cut()
             stopped = await asyncio.wait_for(_first(robot, False, cut_ns), 5)
             stop_s = (stopped.stamp_ns - cut_ns) / 1e9
