@@ -31,12 +31,16 @@ The bump R_h is H_h (times `repulsive_gain`) times a profile g:
 g is C¹ everywhere (its slope is zero at the core's edge and at t = 1), so the analytic
 gradient is continuous. κ = `DOME` = 0.2.
 
-m is 1 for a round bump. For a reshaped one (`reshape.py`), m = |(u·φ, k·u·φ⊥)|/|u| with
-u = (x, y) − p_h, φ the unit direction from the TCP to O_T and k = Γ_1/Γ_2 ≥ 1: the ring
-keeps its width d_h − r_c along φ and is k times thinner across it, so the outer edge of
-the repulsive region is an oval of half-axes d_h along φ and r_c + (d_h − r_c)/k across.
-The core itself stays round: it is the solid, and squeezing it would let the fingers
-into it (see `reshape.py` for how this departs from the paper's Figure 7).
+m is 1 for a round bump. A reshaped one (`reshape.py`) comes with k = Γ_1/Γ_2 ≥ 1, Γ_1 =
+2·d_h: its repulsive region's outline is to be an oval of half-axes d_h along φ (the unit
+direction from the TCP to O_T) and Γ_2/2 = d_h/k across it. The core itself stays round:
+it is the solid grown by w/2, and squeezing it would let the fingers into it. So only the
+ring is thinned, and never below a tenth of its width (`MIN_RING`): the outline across φ
+is o = max(d_h/k, r_c + MIN_RING·(d_h − r_c)), and the ring's own stretch is
+k_r = (d_h − r_c)/(o − r_c) ≥ 1. Then m = |(u·φ, k_r·u·φ⊥)|/|u|, u = (x, y) − p_h: the
+ring keeps its width d_h − r_c along φ and is k_r times thinner across it, so its outer
+edge is the oval of half-axes d_h and o. (See `reshape.py` for how this departs from the
+paper's Figure 7.)
 """
 
 from __future__ import annotations
@@ -51,6 +55,9 @@ from shared.arrays import F64Array
 
 DOME = 0.2
 """κ: the fraction of a bump's height spent on the dome inside its core."""
+
+MIN_RING = 0.1
+"""Across φ a reshaped ring keeps at least this fraction of its width d_h − r_c."""
 
 
 @dataclass(frozen=True)
@@ -87,7 +94,7 @@ class Bumps:
     """The active repulsive bumps (rules A/B; rule-C solids are left out), in arrays.
 
     centres_xy_m (M, 2), heights_m (M,) = gain·H_h, cores_m (M,) = r_c = r_f + w/2,
-    falloff_m = d_h, major (2,) = φ, stretch (M,) = k ≥ 1.
+    falloff_m = d_h, major (2,) = φ, stretch (M,) = k = Γ_1/Γ_2 ≥ 1 (1 = round).
     """
 
     centres_xy_m: F64Array
@@ -102,19 +109,26 @@ class Bumps:
         """φ⊥, φ turned by +90°."""
         return np.array([-self.major[1], self.major[0]])
 
+    @cached_property
+    def ring_stretch(self) -> F64Array:
+        """k_r (M,) ≥ 1: how much thinner each ring is across φ than along it."""
+        width = self.falloff_m - self.cores_m
+        across = np.maximum(self.falloff_m / self.stretch, self.cores_m + MIN_RING * width)
+        return np.asarray(width / (across - self.cores_m), dtype=np.float64)
+
     def across_reach_m(self) -> F64Array:
-        """How far each repulsive region reaches across φ: r_c + (d_h − r_c)/k, (M,)."""
+        """How far each repulsive region reaches across φ: o = r_c + (d_h − r_c)/k_r, (M,)."""
         return np.asarray(
-            self.cores_m + (self.falloff_m - self.cores_m) / self.stretch, dtype=np.float64
+            self.cores_m + (self.falloff_m - self.cores_m) / self.ring_stretch, dtype=np.float64
         )
 
     def _parts(self, xy_m: F64Array) -> tuple[F64Array, ...]:
-        """For (N, 2) points against every bump, (N, M) arrays: along, across, ρ, N = |(a, k·c)|."""
+        """For (N, 2) points against every bump, (N, M): along, across, ρ, N = |(a, k_r·c)|."""
         u = xy_m[:, None, :] - self.centres_xy_m[None, :, :]
         along = u @ self.major
         across = u @ self.minor
         rho = np.hypot(along, across)
-        stretched = np.hypot(along, self.stretch * across)
+        stretched = np.hypot(along, self.ring_stretch * across)
         return along, across, rho, stretched
 
     def each(self, xy_m: F64Array) -> F64Array:
@@ -137,7 +151,7 @@ class Bumps:
         """∇ Σ_h R_h at (..., 2) points, (..., 2), by the chain rule (see `gradient_at`)."""
         flat = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
         along, across, rho, stretched = self._parts(flat)
-        r_c, width, k2 = self.cores_m, self.falloff_m - self.cores_m, self.stretch**2
+        r_c, width, k2 = self.cores_m, self.falloff_m - self.cores_m, self.ring_stretch**2
         # dome: ∇g = −4κ(1 − ρ²/r_c²)/r_c² · u
         dome_w = -4.0 * DOME * (1.0 - (rho / r_c) ** 2) / r_c**2
         dome_a, dome_c = dome_w * along, dome_w * across
@@ -171,7 +185,7 @@ class Bumps:
             c[:, 1].tolist(),
             self.heights_m.tolist(),
             self.cores_m.tolist(),
-            self.stretch.tolist(),
+            self.ring_stretch.tolist(),
         )
 
     def nearby(self, x_m: float, y_m: float, radius_m: float) -> list[int]:
@@ -195,7 +209,7 @@ class Bumps:
         near = self.nearby(x_m, y_m, self.falloff_m) if candidates is None else candidates
         if not near:
             return 0.0, 0.0
-        cx, cy, heights, cores, stretch = self._lists
+        cx, cy, heights, cores, ring = self._lists
         mx, my = float(self.major[0]), float(self.major[1])
         d_h = self.falloff_m
         gx = gy = 0.0
@@ -211,7 +225,7 @@ class Bumps:
                 w = -4.0 * DOME * (1.0 - (rho / r_c) ** 2) / r_c**2
                 g_a, g_b = w * a, w * b
             else:
-                k2 = stretch[h] ** 2
+                k2 = ring[h] ** 2
                 n = math.sqrt(a * a + k2 * b * b)
                 m = n / rho
                 width = d_h - r_c

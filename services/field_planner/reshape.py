@@ -4,18 +4,24 @@ The paper: where two or more bumps overlap and the TCP is near them, their horiz
 sections become ellipses with major axis Γ_1h = 2r_h along φ, the direction from the TCP
 to O_T, and minor axis Γ_2h = 2r_h²/|p_E − p_h| (kept ≥ Γ_min) across it, which opens a
 valley between close obstacles along the way the cable goes. Γ_min = 2r_h means no
-reshaping (method.md). Here r_h is the solid's section radius r_f at the TCP's height
-(`repulsive.solid_above`; r_f = r_h under rule A), |p_E − p_h| the 3-D distance, and
-Γ_2h is capped at Γ_1h (an ellipse never widens across φ).
+reshaping (method.md).
 
-What we squeeze, and why it departs from the paper. Squeezing the solid's own section to
-Γ_2h lets the path through the solid whenever Γ_2h is smaller than the solid plus the
-fingers, which is exactly what reshaping is for; the paper leaves it to Γ_min. We keep the
-core (solid grown by half the finger width) round and squeeze the falloff ring across φ by
-the paper's ratio k = Γ_1h/Γ_2h: the repulsive region's outline becomes an oval with
-half-axes d_h along φ and r_c + (d_h − r_c)/k across (`repulsive.py`). The valley opens
-between two obstacles once that across-reach is below half their distance, and the
-fingers still cannot touch either solid.
+Which r_h. The paper uses r_h for two things: the solid's radius (rules A/B/C) and, in
+Figure 7 and Section VI, the repulsive region's radius: its Configuration III sweeps Γ_min
+from 10 cm (the green path of Figure 9f, stuck: not reshaped) down to 5 cm, with repulsive
+regions of radius 5 cm (Configuration II states it; III keeps the defaults). So Γ_min =
+2r_h = 10 cm is "no reshaping" only if r_h there is the falloff distance d_h. We take it
+so: Γ_1h = 2·d_h, Γ_2h = max(2·d_h²/|p_E − p_h|, Γ_min), capped at Γ_1h (an ellipse never
+widens across φ), |p_E − p_h| the 3-D distance to the top point. The stretch is
+k = Γ_1h/Γ_2h ≥ 1, and the repulsive region's outline becomes an oval of half-axes d_h
+along φ and Γ_2h/2 across it.
+
+What is never squeezed. The solid's section r_f, grown by half the finger width into the
+core r_c (`repulsive.py`), stays round: squeezing it would let the fingers into the solid.
+Here Γ_2h/2 is kept ≥ r_f; `repulsive.Bumps` keeps the outline across φ at least a tenth
+of the ring's width outside the core, so only the falloff ring is thinned. A valley opens
+between two obstacles once their outlines across φ fall below half their distance, and the
+fingers still cannot reach either solid.
 
 Our definitions of the paper's two conditions:
 - overlap: the repulsive discs of two active bumps intersect, |p_h − p_j|_xy < 2·d_h;
@@ -68,17 +74,21 @@ def reshape(
     gamma_min_m: float,
     enabled: bool,
 ) -> Reshaping:
-    """Figure 7 for M active bumps: centres (M, 2), tops (M, 3), section radii r_f (M,)."""
+    """Figure 7 for M active bumps: centres (M, 2), tops (M, 3), section radii r_f (M,).
+
+    r_h of the paper's ellipse is the falloff d_h (module docstring); Γ_2/2 ≥ r_f.
+    """
     m = len(sections_m)
+    round_half = np.full(m, falloff_m)
     if not enabled or m < 2:
-        return Reshaping(np.ones(m), sections_m.copy(), np.zeros(m, dtype=bool))
+        return Reshaping(np.ones(m), round_half, np.zeros(m, dtype=bool))
     reach = float(np.linalg.norm(target_m[:2] - tcp_position_m[:2])) + falloff_m
     near = np.linalg.norm(centres_xy_m - tcp_position_m[:2], axis=1) < reach
     gap = np.linalg.norm(centres_xy_m[:, None, :] - centres_xy_m[None, :, :], axis=2)
     overlap = (gap < 2.0 * falloff_m) & near[None, :] & ~np.eye(m, dtype=bool)
     reshaped = near & overlap.any(axis=1)
     distance = np.maximum(np.linalg.norm(tops_m - tcp_position_m, axis=1), 1e-9)
-    half_gamma2 = np.maximum(sections_m**2 / distance, gamma_min_m / 2.0)  # Γ_2/2
-    half_gamma2 = np.minimum(half_gamma2, sections_m)
-    half_gamma2 = np.where(reshaped, half_gamma2, sections_m)
-    return Reshaping(sections_m / half_gamma2, half_gamma2, reshaped)
+    half_gamma2 = np.maximum(falloff_m**2 / distance, gamma_min_m / 2.0)  # Γ_2/2
+    half_gamma2 = np.clip(half_gamma2, sections_m, falloff_m)  # r_f ≤ Γ_2/2 ≤ Γ_1/2
+    half_gamma2 = np.where(reshaped, half_gamma2, round_half)
+    return Reshaping(falloff_m / half_gamma2, half_gamma2, reshaped)

@@ -13,8 +13,12 @@ IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 START = np.array([0.0, 0.0, 0.10])
 
 
-def configuration_iii(gap_m: float = 0.035, top_z_m: float = 0.12) -> list[Obstruction]:
-    """Two obstacles 5 cm ahead of the TCP, ±gap_m to the sides: their fields overlap."""
+def configuration_iii(gap_m: float = 0.047, top_z_m: float = 0.12) -> list[Obstruction]:
+    """Two obstacles 5 cm ahead of the TCP, ±gap_m to the sides: their fields overlap.
+
+    With the default d_h = 5 cm the round regions (reaching 5 cm) close the 4.7 cm half
+    gap; reshaped with Γ_min ≤ 8.75 cm they reach at most 4.375 cm across φ.
+    """
     return [
         Obstruction(np.array([0.05, gap_m, top_z_m]), 0.01),
         Obstruction(np.array([0.05, -gap_m, top_z_m]), 0.01),

@@ -18,7 +18,7 @@ def _fields() -> list[PotentialField]:
         Obstruction(np.array([0.09, 0.01, 0.105]), 0.012),  # rule B at z_E = 0.10 + ...
         Obstruction(np.array([-0.03, 0.04, 0.20]), 0.02),
     ]
-    reshaped = FieldParams(gamma_min_m=0.008)
+    reshaped = FieldParams(gamma_min_m=0.05)
     return [
         build_field(p_e, np.array([0.1, 0.0, 0.08]), obs, reshaped, 0.01),  # descending, ovals
         build_field(p_e, np.array([0.1, 0.02, 0.13]), obs, reshaped, 0.01),  # ascending, pits

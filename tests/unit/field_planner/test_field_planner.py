@@ -19,18 +19,19 @@ HALF = 0.5 * GRIPPER.finger_width_m
 
 
 def test_configuration_iii_needs_reshaping() -> None:
-    """Paper Configuration III: stuck without reshaping, through the gap with it."""
+    """Paper Configuration III: stuck without reshaping (or Γ_min = 2d_h), through with it."""
     obs = configuration_iii()
-    stuck = plan_step(START, IDENTITY, 0.10, None, obs, FieldParams(reshape=False), GRIPPER)
-    assert stuck.outcome is PlanOutcome.NO_PROGRESS
-    assert stuck.stuck_at_m is not None
-    assert 0.0 < stuck.stuck_at_m[0] < 0.05 - 0.02  # in front of the obstacles
-    assert abs(stuck.stuck_at_m[1]) < 1e-9
+    for unshaped in (FieldParams(reshape=False), FieldParams(gamma_min_m=0.10)):
+        stuck = plan_step(START, IDENTITY, 0.10, None, obs, unshaped, GRIPPER)
+        assert stuck.outcome is PlanOutcome.NO_PROGRESS
+        assert stuck.stuck_at_m is not None
+        assert 0.0 < stuck.stuck_at_m[0] < 0.05  # in front of the obstacles
+        assert abs(stuck.stuck_at_m[1]) < 1e-9
 
-    # Across φ a reshaped region reaches r_c + (d_h − r_c)/k = 2 cm + 3 cm·Γ_min/(2r) from
-    # its axis (r_c = r + w/2): the valley opens once that is below the 3.5 cm half gap,
-    # Γ_min < 1 cm (Γ_2 = 2r²/|p_E − p_h| = 3 mm here is smaller still).
-    for gamma_min in (0.002, 0.005, 0.009):
+    # Across φ a reshaped region reaches Γ_2/2 = max(d_h²/|p_E − p_h|, Γ_min/2) from its
+    # axis: 3.5 cm to 4.375 cm for the paper's Γ_min of 5 to 8.75 cm, inside the 4.7 cm
+    # half gap, so the valley between the obstacles opens.
+    for gamma_min in (0.05, 0.0625, 0.075, 0.0875):
         through = plan_step(
             START, IDENTITY, 0.10, None, obs, FieldParams(gamma_min_m=gamma_min), GRIPPER
         )
@@ -38,8 +39,6 @@ def test_configuration_iii_needs_reshaping() -> None:
         np.testing.assert_allclose(through.path_m[-1], through.target_m, atol=1e-9)
         assert worst_gap_m(through.path_m, obs, HALF) >= 0.0
         assert through.clearance_m >= 0.0
-    too_round = plan_step(START, IDENTITY, 0.10, None, obs, FieldParams(gamma_min_m=0.012), GRIPPER)
-    assert too_round.outcome is PlanOutcome.NO_PROGRESS
 
 
 @pytest.mark.parametrize("ascending", [False, True])
@@ -130,7 +129,7 @@ def test_planner_always_terminates_and_reports_consistently(
         for _ in range(n_obstacles)
     ]
     q = quat_z(heading)
-    params = FieldParams(reshape=reshape, max_steps=max_steps, gamma_min_m=0.01)
+    params = FieldParams(reshape=reshape, max_steps=max_steps, gamma_min_m=0.05)
     start = START + np.array([0.0, 0.0, dz])
     r = plan_step(start, q, lookahead, None, obs, params, GRIPPER)
     assert 0 <= r.n_steps <= max_steps
@@ -158,7 +157,7 @@ def test_reached_paths_keep_clear_on_random_scenes() -> None:
     outcomes = []
     for seed in range(80):
         rng = np.random.default_rng(1000 + seed)
-        params = FieldParams(gamma_min_m=0.016)
+        params = FieldParams(gamma_min_m=0.05)
         heading = float(rng.uniform(-math.pi, math.pi))
         lookahead = float(rng.uniform(0.08, 0.2))
         target = START + lookahead * np.array([math.cos(heading), math.sin(heading), 0.0])

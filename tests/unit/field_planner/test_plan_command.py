@@ -44,8 +44,8 @@ def _scene(tmp_path: Path) -> Path:
             {"position_m": [0.25, 0.0, 0.10], "heading_rad": 0.0, "radius_m": 0.015},
         ],
         "obstacles": [
-            {"top_m": [0.05, 0.035, 0.12], "radius_m": 0.01},
-            {"top_m": [0.05, -0.035, 0.12], "radius_m": 0.01},
+            {"top_m": [0.05, 0.047, 0.12], "radius_m": 0.01},
+            {"top_m": [0.05, -0.047, 0.12], "radius_m": 0.01},
         ],
     }
     path = tmp_path / "scene.yaml"
@@ -66,7 +66,7 @@ def test_reshaped_plan_reaches_and_writes_json_and_plot(tmp_path: Path) -> None:
             "0.1",
             "--no-shape",
             "--gamma-min-m",
-            "0.005",
+            "0.0875",
             "--json",
             str(out),
             "--plot",
