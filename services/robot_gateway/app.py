@@ -15,6 +15,7 @@ Every command ends in exactly one `MotionOutcome` on `robot_gateway/outcome`.
 from __future__ import annotations
 
 import asyncio
+import collections
 import logging
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
@@ -85,6 +86,7 @@ class Gateway:
     gripper: _Gripper | None = None
     fault: str | None = None
     touching: set[tuple[str, str]] = field(default_factory=set)
+    cancelled: collections.deque[int] = field(default_factory=lambda: collections.deque(maxlen=64))
 
     def __post_init__(self) -> None:
         s = self.settings
@@ -247,6 +249,9 @@ class Gateway:
         if self.fault is not None:
             self._outcome(req.motion_id, "motion", CommandStatus.REJECTED, f"fault: {self.fault}")
             return
+        if req.motion_id in self.cancelled:
+            self._outcome(req.motion_id, "motion", CommandStatus.REJECTED, "stopped before it ran")
+            return
         if self.motion is not None:
             self._outcome(req.motion_id, "motion", CommandStatus.REJECTED, "busy: a motion runs")
             return
@@ -285,7 +290,17 @@ class Gateway:
         await self.driver.set_gripper(cmd.opening_m, cmd.max_force_n)
 
     async def on_stop(self, cmd: StopCommand) -> None:
-        """Operator stop: halt now."""
+        """Stop: halt now (a stop for one motion only while that motion runs)."""
+        running = None if self.motion is None else self.motion.motion_id
+        if cmd.motion_id is not None and cmd.motion_id != running:
+            # Commands and stops travel on different keys: this stop may overtake its motion.
+            # Remember it, so that motion is refused if it comes; never stop another one.
+            self.cancelled.append(cmd.motion_id)
+            log.info(
+                "stop for a motion not running: it will not start",
+                extra={"motion_id": cmd.motion_id, "running": running, "reason": cmd.reason},
+            )
+            return
         await self.stop_motion(f"stop from {cmd.source}: {cmd.reason}")
 
 

@@ -384,10 +384,11 @@ class Supervisor:
             self.pending_abort = abort
             self.task.cancel()
 
-    def halt(self, reason: str) -> None:
-        """Tell the robot gateway to stop now."""
+    def halt(self, reason: str, motion_id: int | None = None) -> None:
+        """Tell the robot gateway to stop now (only motion `motion_id`, if given)."""
         self.ctx.bus.publish(
-            self.keys["robot.cmd.stop"], StopCommand(reason=reason, source=keys.ROUTING_SUPERVISOR)
+            self.keys["robot.cmd.stop"],
+            StopCommand(reason=reason, source=keys.ROUTING_SUPERVISOR, motion_id=motion_id),
         )
 
     # ------------------------------------------------------------------ robot
@@ -445,7 +446,7 @@ class Supervisor:
         elif self.tactile.age_s(now) > self.s.max_data_age_s:
             why = f"tactile frames {self.tactile.age_s(now):.2f} s old"
         if why is not None:
-            self.halt(f"motion {command_id} held: {why}")
+            self.halt(f"motion {command_id} held, stale: {why}", command_id)
             raise Abort(AbortReason.SERVICE_MISSING, f"stale while moving: {why}")
 
     async def move(

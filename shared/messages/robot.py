@@ -82,10 +82,16 @@ class GripperCommand(Message):
 
 
 class StopCommand(Message):
-    """Halt the robot at once (operator stop); the supervisor aborts on it."""
+    """Halt the robot at once (operator stop); the supervisor aborts on it.
+
+    With `motion_id` it stops only that motion (the supervisor holding one): a stop that
+    arrives after the next motion started must not stop that one. Without, it stops
+    whatever runs.
+    """
 
     reason: str
     source: str
+    motion_id: int | None = Field(None, ge=0)
 
 
 class CollisionEvent(Message):

@@ -96,6 +96,7 @@ class KillProbe:
     gateway_stopped_ns: int | None = None
     gateway_stop_reason: str = ""
     back_ns: int | None = None
+    held_ns: int | None = None  # the supervisor's first HOLDING after the kill
     motions: list[tuple[int, int]] = field(default_factory=list)  # (sent, data) stamps
     states_after: list[str] = field(default_factory=list)
     _moving: asyncio.Event = field(default_factory=asyncio.Event)
@@ -133,6 +134,8 @@ class KillProbe:
         del bus
         if self.killed_ns is not None:
             self.states_after.append(status.state)
+            if status.state == "holding" and self.held_ns is None:
+                self.held_ns = status.stamp_ns
         elif status.state == "moving" and status.step >= 1 and not self._armed:
             self._armed = True
             self._moving.clear()
@@ -227,8 +230,17 @@ async def test_sigkill_mid_route(victim: str, tmp_path: Path) -> None:
     assert stopped is not None, "no stop seen after the kill"
     stop_s = (stopped - killed) / 1e9
     back_s = None if probe.back_ns is None else (probe.back_ns - killed) / 1e9
+    phases = ", ".join(
+        f"{what} +{(t - killed) / 1e6:.0f} ms"
+        for what, t in (
+            ("supervisor holding", probe.held_ns),
+            ("gateway stopped the motion", probe.gateway_stopped_ns),
+            ("robot still", probe.stopped_ns),
+        )
+        if t is not None
+    )
     print(
-        f"\nSIGKILL {victim}: robot stopped {stop_s * 1000:.0f} ms after the kill "
+        f"\nSIGKILL {victim}: {phases}\n  robot stopped {stop_s * 1000:.0f} ms after the kill "
         f"(bound {(DETECTION_S[victim] + STOP_S) * 1000:.0f} ms); back after "
         f"{'-' if back_s is None else f'{back_s:.2f} s'}; "
         f"route {summary.outcome} ({summary.reason or 'all clips in'})"
