@@ -214,13 +214,16 @@ async def test_the_default_scenario_routes_through_the_hardware_drivers(tmp_path
     # No collision: the only touches in the simulated world are of the clip being
     # inserted, while the skill inserts into it.
     assert summary.collisions == 0
-    windows = _clipping_windows(_drain(watch.routing))
+    transitions = [e for e in _drain(watch.routing) if e.kind == "transition"]
+    windows = _clipping_windows(transitions)
     for event in _drain(watch.events):
         if event.kind != "collision":
             continue
-        assert CLIP in event.detail, event.detail
+        before = [e.to_state for e in transitions if e.stamp_ns <= event.stamp_ns]
+        where = f"{event.detail} while {before[-1] if before else 'idle'}"
+        assert CLIP in event.detail, where
         late_ns = int(REPORT_DELAY_S * 1e9)
-        assert any(a <= event.stamp_ns <= b + late_ns for a, b in windows), event.detail
+        assert any(a <= event.stamp_ns <= b + late_ns for a, b in windows), where
 
     # A definite outcome, and the supervisor's claims match the simulated world.
     assert summary.steps >= 1
