@@ -1,7 +1,12 @@
 # Configuration I of the paper: the tube passes close to an intermediate clip and enters
 # its repulsive region (radius planner.field.falloff_m, swept from 5 to 9 cm by
-# `cableroute experiments`). Same tube and end clips as the default scenario.
-# World frame: z up, SI units.
+# `cableroute experiments`) almost head-on. Clip 2 stands 2.2 cm inside the tube's rest
+# line (the bow between clips 1 and 3 peaks at y = 6.5 cm), so following the tube by
+# touch alone (the baseline) runs a finger into it (finger half-width 1 cm + clip radius
+# 1.5 cm > 2.2 cm); the field steers the fingers past it, and the clipping skill then
+# lays the tube in. Clips take the tube
+# only from the gripper (in the simulated cell they do not touch the tube). Same tube as
+# the default scenario. World frame: z up, SI units.
 name: config-1
 cable:
   length_m: 0.73
@@ -14,11 +19,11 @@ cable:
 clips:
   - position_m: [0.30, 0.00, 0.10]
     heading_rad: 0.3
-    arc_to_next_m: 0.21
+    arc_to_next_m: 0.212
     radius_m: 0.015
-  - position_m: [0.50, 0.008, 0.10]
+  - position_m: [0.50, 0.043, 0.10]
     heading_rad: 0.0
-    arc_to_next_m: 0.21
+    arc_to_next_m: 0.212
     radius_m: 0.015
   - position_m: [0.70, 0.00, 0.10]
     heading_rad: -0.3

@@ -1,7 +1,9 @@
-# Configuration II of the paper: two intermediate clips, the tube lying close to them
-# (about 4.5 cm, inside their repulsive regions once the planner is near). The sweep of
-# `cableroute experiments` varies (W_L, W_G). Same tube as the default scenario.
-# World frame: z up, SI units.
+# Configuration II of the paper: two intermediate clips, the tube lying close to them.
+# Each stands 2 cm inside the tube's rest line (clip 2 on the bow between clips 1 and 4,
+# clip 3 on the bow once clip 2 holds it), so following the tube by touch alone (the
+# baseline) brushes a finger against it (finger half-width 1 cm + clip radius 1.5 cm >
+# 2 cm); the field keeps the fingers clear. The sweep of `cableroute experiments` varies
+# (W_L, W_G). Same tube as the default scenario. World frame: z up, SI units.
 name: config-2
 cable:
   length_m: 0.73
@@ -16,13 +18,13 @@ clips:
     heading_rad: 0.3
     arc_to_next_m: 0.17
     radius_m: 0.015
-  - position_m: [0.41, 0.02, 0.10]
-    heading_rad: 0.3
-    arc_to_next_m: 0.185
+  - position_m: [0.4134, 0.0458, 0.10]
+    heading_rad: 0.329
+    arc_to_next_m: 0.19
     radius_m: 0.015
-  - position_m: [0.59, 0.02, 0.10]
-    heading_rad: -0.3
-    arc_to_next_m: 0.175
+  - position_m: [0.5912, 0.0542, 0.10]
+    heading_rad: -0.295
+    arc_to_next_m: 0.17
     radius_m: 0.015
   - position_m: [0.75, 0.00, 0.10]
     heading_rad: -0.3

@@ -1,7 +1,12 @@
 # Configuration III of the paper: one intermediate clip and two obstacles whose repulsive
-# fields overlap across the way the tube goes; without reshaping the planner is stuck in
-# front of them, with reshaping it passes between them. Same tube and end clips as the
-# default scenario. World frame: z up, SI units.
+# regions (d_h = 5 cm) overlap across the way the tube goes: they stand 4.7 cm to either
+# side of its rest line, 12 cm along it past clip 1. Round (no reshaping, or Γ_min =
+# 2·d_h = 10 cm) the regions close the way and the planner is stuck in front of them;
+# reshaped with the paper's Γ_min of 5 to 8.75 cm they reach at most 4.375 cm across the
+# way and the planner passes between them. They are tall (top 15 cm, the tube at 10 cm),
+# so that |p_E − p_h| stays above 2·d_h²/Γ_min between them. Clip 2 stands 2.2 cm inside
+# the tube's rest line as in Configuration I (the baseline runs a finger into it). Same
+# tube as the default scenario. World frame: z up, SI units.
 name: config-3
 cable:
   length_m: 0.73
@@ -14,21 +19,21 @@ cable:
 clips:
   - position_m: [0.30, 0.00, 0.10]
     heading_rad: 0.3
-    arc_to_next_m: 0.21
+    arc_to_next_m: 0.212
     radius_m: 0.015
-  - position_m: [0.50, 0.008, 0.10]
+  - position_m: [0.50, 0.043, 0.10]
     heading_rad: 0.0
-    arc_to_next_m: 0.21
+    arc_to_next_m: 0.212
     radius_m: 0.015
   - position_m: [0.70, 0.00, 0.10]
     heading_rad: -0.3
     radius_m: 0.015
 obstacles:
-  - top_m: [0.43, 0.088, 0.12]
+  - top_m: [0.393, 0.090, 0.15]
     radius_m: 0.012
-  - top_m: [0.43, 0.006, 0.12]
+  - top_m: [0.428, 0.003, 0.15]
     radius_m: 0.012
 planner:
   field:
     reshape: true
-    gamma_min_m: 0.01
+    gamma_min_m: 0.075

@@ -2,7 +2,8 @@
 
 Configuration I: repulsive radius (falloff d_h) 5, 6, 7, 8, 9 cm, W_L = W_G = 0.5.
 Configuration II: (W_L, W_G) = (1, 0), (0.7, 0.3), (0.5, 0.5), (0.3, 0.7), (0, 1), twice each.
-Configuration III: Γ_min 5 to 10 cm twice each, plus twice without reshaping.
+Configuration III: Γ_min 5, 6.25, 7.5, 8.75, 10 cm twice each (the paper's five values; 10 cm =
+2·d_h is no reshaping, its green path in Figure 9f), plus twice with reshaping off.
 Plus the baseline (ref. [3], `local-only`) once on each configuration.
 Every run is a whole route through the real services (`route_once`). The results table
 (success, collisions, stuck, maximum bending strain, per run and summed) is printed and
@@ -46,9 +47,9 @@ def sweep(repeats: int) -> list[Run]:
             Run("II", f"W_L {w_l} W_G {w_g} #{k + 1}", "field", {"w_local": w_l, "w_global": w_g})
             for k in range(repeats)
         ]
-    for g in (0.05, 0.06, 0.07, 0.08, 0.09, 0.10):
+    for g in (0.05, 0.0625, 0.075, 0.0875, 0.10):
         runs += [
-            Run("III", f"Γ_min {g:.2f} m #{k + 1}", "field", {"reshape": True, "gamma_min_m": g})
+            Run("III", f"Γ_min {g:.4f} m #{k + 1}", "field", {"reshape": True, "gamma_min_m": g})
             for k in range(repeats)
         ]
     runs += [
