@@ -13,6 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from shared.arrays import F64Array
+from shared.polyline import distance_to_polyline_m
+
+__all__ = ["Limits", "check_motion", "distance_to_polyline_m"]
 
 
 @dataclass(frozen=True)
@@ -58,15 +61,3 @@ def check_motion(
     if start > max(limits.max_start_offset_m, step + limits.max_deviation_m):
         return f"path starts {start:.4f} m from the TCP (limit {limits.max_start_offset_m:.4f} m)"
     return None
-
-
-def distance_to_polyline_m(polyline_m: F64Array, point_m: F64Array) -> float:
-    """Shortest distance from `point_m` (3,) to the polyline through `polyline_m` (n, 3)."""
-    if len(polyline_m) == 1:
-        return float(np.linalg.norm(point_m - polyline_m[0]))
-    a = polyline_m[:-1]
-    d = np.diff(polyline_m, axis=0)
-    length2 = np.einsum("ij,ij->i", d, d)
-    t = np.clip(np.einsum("ij,ij->i", point_m - a, d) / np.where(length2 > 0, length2, 1.0), 0, 1)
-    closest = a + t[:, None] * d
-    return float(np.min(np.linalg.norm(closest - point_m, axis=1)))

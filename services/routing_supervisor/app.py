@@ -68,6 +68,7 @@ from shared.messages import (
     StopCommand,
     TactileFrame,
 )
+from shared.polyline import distance_to_polyline_m
 from shared.runtime import ServiceContext, service_main
 from shared.scene import Scene
 
@@ -468,12 +469,14 @@ class Supervisor:
             await self.fresh(self.tactile, "tactile frames")  # the guard needs them too
             state = await self.fresh(self.robot, "robot state")
             if held_at is not None:
-                moved = float(np.linalg.norm(state.tcp.position_m - held_at))
-                if moved > self.s.resume_tolerance_m:
+                # It may have coasted on along the path (a dead gateway: up to the
+                # controller's link timeout), never off it.
+                path = np.vstack([held_at, *(p.position_m for p in remaining)])
+                off = distance_to_polyline_m(path, state.tcp.position_m)
+                if off > self.s.resume_tolerance_m:
                     raise Abort(
                         AbortReason.MOTION_FAILED,
-                        f"the TCP is {moved * 1000:.0f} mm from where the motion was held: "
-                        "not resuming",
+                        f"the TCP is {off * 1000:.0f} mm off the path it was held on: not resuming",
                     )
             remaining = _ahead_of(remaining, state.tcp.position_m)
             try:

@@ -32,10 +32,10 @@ class Settings(ServiceSettings):
         0.02, gt=0, description="while moving, check inputs and services this often"
     )
     resume_tolerance_m: float = Field(
-        0.025,
+        0.01,
         gt=0,
-        description="resume a held motion only if the TCP is this close to where it stopped "
-        "(the robot gateway's link timeout lets it coast a little)",
+        description="resume a held motion only if the TCP is this close to the path it was "
+        "held on (it may have coasted along it; a restarted cell puts it elsewhere)",
     )
     request_timeout_s: float = Field(10.0, gt=0)
     motion_timeout_margin_s: float = Field(5.0, gt=0)

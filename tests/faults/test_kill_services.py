@@ -26,13 +26,15 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import pytest
+from mcap.records import Channel
+from mcap.records import Message as McapMessage
 
-from services.commands.recording import recording_info
 from services.commands.route import route_once
+from services.recorder.drivers.mcap_recover import intact_records
 from shared import keys
 from shared.bus import Presence, Subscription, ZenohBus
+from shared.codec import decode
 from shared.launcher import Launcher
 from shared.messages import (
     CommandStatus,
@@ -60,10 +62,9 @@ DETECTION_S = {
 }
 # The supervisor may see the victim's token back a little before this probe does.
 SEEN_LATER_NS = 100_000_000
-# A SIGKILLed recorder loses what it had not flushed (every 0.5 s); a loaded 2-core machine
-# delays the recorder's writes, never its log times, by up to a few hundred ms.
-FLUSH_S = 0.5
-MAX_GAP_S = 0.3
+# A SIGKILLed recorder loses what it had not flushed: up to its flush period (0.5 s) and
+# what it received since, which a loaded machine delays by up to a few hundred ms.
+FLUSH_S = 1.0
 RESUMING = (
     keys.RECORDER,
     keys.TACTILE_GATEWAY,
@@ -97,6 +98,7 @@ class KillProbe:
     gateway_stop_reason: str = ""
     back_ns: int | None = None
     held_ns: int | None = None  # the supervisor's first HOLDING after the kill
+    robot_stamps: list[int] = field(default_factory=list)  # every sim/robot state seen
     motions: list[tuple[int, int]] = field(default_factory=list)  # (sent, data) stamps
     states_after: list[str] = field(default_factory=list)
     _moving: asyncio.Event = field(default_factory=asyncio.Event)
@@ -152,6 +154,7 @@ class KillProbe:
     async def _watch_robot(self, sim: Subscription[SimRobotState]) -> None:
         while True:
             state = await sim.recv()
+            self.robot_stamps.append(state.stamp_ns)
             if state.moving and self.killed_ns is None:
                 self._moving.set()
             elif (
@@ -271,23 +274,31 @@ async def test_sigkill_mid_route(victim: str, tmp_path: Path) -> None:
         assert summary.outcome == "aborted"
         assert summary.reason
 
-    _assert_recorded_up_to(tmp_path, cell, killed, FLUSH_S if victim == keys.RECORDER else 0.1)
+    _assert_recorded_up_to(probe, tmp_path, cell, FLUSH_S if victim == keys.RECORDER else 0.0)
 
 
-def _assert_recorded_up_to(folder: Path, cell: str, killed_ns: int, lost_s: float) -> None:
-    """The robot's 250 Hz stream is in the recording without a gap up to `lost_s` before
-    the kill."""
+def _assert_recorded_up_to(probe: KillProbe, folder: Path, cell: str, lost_s: float) -> None:
+    """Every robot state the probe received, stamped up to `lost_s` before the kill, is in
+    the recording (the recorder's own death leaves a first file unfinished: it is read up
+    to its last intact record)."""
     files = sorted(folder.glob("*.mcap"))
     assert files, "no recording"
     robot_key = keys.topic("sim.robot").key(cell)
-    times: list[int] = []
-    for path in files:  # the recorder's own death leaves a first file unfinished
-        info = recording_info(path)
-        for channel, _ in info.channels:
-            if channel.key == robot_key:
-                times += channel.log_times_ns
-    t = np.sort(np.asarray(times, dtype=np.int64))
-    before = t[(t > killed_ns - 2_000_000_000) & (t <= killed_ns)]
-    assert len(before) > 100, f"only {len(before)} robot states in the 2 s before the kill"
-    assert (killed_ns - before[-1]) / 1e9 < lost_s
-    assert np.diff(before).max() / 1e9 < MAX_GAP_S
+    recorded: set[int] = set()
+    for path in files:
+        channels: set[int] = set()
+        problems: list[str] = []
+        with path.open("rb") as f:
+            for record in intact_records(f, problems):
+                if isinstance(record, Channel) and record.topic == robot_key:
+                    channels.add(record.id)
+                elif isinstance(record, McapMessage) and record.channel_id in channels:
+                    recorded.add(decode(robot_key, record.data, SimRobotState).stamp_ns)
+    assert probe.killed_ns is not None
+    until = probe.killed_ns - int(lost_s * 1e9)
+    wanted = {t for t in probe.robot_stamps if probe.killed_ns - 2_000_000_000 < t <= until}
+    assert len(wanted) > 100, f"the probe saw only {len(wanted)} robot states before the kill"
+    missing = wanted - recorded
+    assert not missing, (
+        f"{len(missing)} of {len(wanted)} robot states before the fault not recorded"
+    )

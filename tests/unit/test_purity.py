@@ -14,6 +14,8 @@ SHELLS = {"app.py", "__main__.py", "settings.py"}
 IMPURE_PACKAGES = {"commands", "sim_cell", "drivers"}
 PURE_SHARED = {
     "shared/curve.py",
+    "shared/ordering.py",
+    "shared/polyline.py",
     "shared/tactile_layout.py",
     "shared/errors.py",
 }
@@ -22,6 +24,8 @@ FORBIDDEN_STDLIB = {"time", "logging", "asyncio", "socket", "threading", "subpro
 ALLOWED_SHARED = {
     "shared.arrays",
     "shared.curve",
+    "shared.ordering",
+    "shared.polyline",
     "shared.params",
     "shared.tactile_layout",
     "shared.errors",
