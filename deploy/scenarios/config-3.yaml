@@ -3,8 +3,8 @@
 # side of its rest line, 12 cm along it past clip 1. Round (no reshaping, or Γ_min =
 # 2·d_h = 10 cm) the regions close the way and the planner is stuck in front of them;
 # reshaped with the paper's Γ_min of 5 to 8.75 cm they reach at most 4.375 cm across the
-# way and the planner passes between them. They are tall (top 15 cm, the tube at 10 cm),
-# so that |p_E − p_h| stays above 2·d_h²/Γ_min between them. Clip 2 stands 2.2 cm inside
+# way and the planner passes between them. Their tops (12 cm, apex 13.2 cm, the tube at
+# 10 cm) stay below the gripper's palm, which is wider than the gap between them. Clip 2 stands 2.2 cm inside
 # the tube's rest line as in Configuration I (the baseline runs a finger into it). Same
 # tube as the default scenario. World frame: z up, SI units.
 name: config-3
@@ -29,9 +29,9 @@ clips:
     heading_rad: -0.3
     radius_m: 0.015
 obstacles:
-  - top_m: [0.393, 0.090, 0.15]
+  - top_m: [0.393, 0.090, 0.12]
     radius_m: 0.012
-  - top_m: [0.428, 0.003, 0.15]
+  - top_m: [0.428, 0.003, 0.12]
     radius_m: 0.012
 planner:
   field:
