@@ -50,6 +50,7 @@ SHAPE_ESTIMATOR = "shape_estimator"
 FIELD_PLANNER = "field_planner"
 ROUTING_SUPERVISOR = "routing_supervisor"
 SIM_CELL = "sim_cell"
+SIM_DEVICES = "sim_devices"  # the simulated cell's fake devices (hardware drivers on the sim)
 SIM = "sim"  # the key segment of the simulated cell's ground truth and driver links
 RECORDER = "recorder"
 OPERATOR = "operator"
@@ -328,6 +329,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         "fault injection into the simulated cell's streams (tests, never a real cell)",
     ),
     _heartbeat(SIM_CELL),
+    _heartbeat(SIM_DEVICES),
     _heartbeat(RECORDER),
 )
 
@@ -350,7 +352,7 @@ QUERIES: tuple[QuerySpec, ...] = (
     ),
     *(
         QuerySpec(f"{s}.health", s, "health", Empty, Health, "the service's health now")
-        for s in (*SERVICES, SIM_CELL, RECORDER)
+        for s in (*SERVICES, SIM_CELL, SIM_DEVICES, RECORDER)
     ),
 )
 

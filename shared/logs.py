@@ -68,3 +68,5 @@ def setup_logging(service: str, level: str, fmt: str) -> None:
     root = logging.getLogger()
     root.handlers[:] = [handler]
     root.setLevel(level)
+    # httpx logs every request at INFO: the RWS health poll alone made 30 lines a second.
+    logging.getLogger("httpx").setLevel(max(logging.WARNING, root.level))

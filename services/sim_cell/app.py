@@ -78,10 +78,13 @@ class SimCell:
         self.robot_fault = faults.robot_fault
         if faults.robot_fault is not None:
             self.world.stop()  # a controller fault stops the robot
-        log.warning(
-            "faults set",
-            extra={"faults": faults.model_dump(mode="json", exclude={"seq", "stamp_ns"})},
+        injected = faults.model_dump(mode="json", exclude={"seq", "stamp_ns"})
+        level = (
+            logging.INFO
+            if injected == SimFaults().model_dump(mode="json", exclude={"seq", "stamp_ns"})
+            else logging.WARNING
         )
+        log.log(level, "faults set", extra={"faults": injected})
 
     def check_link(self, now_s: float) -> None:
         """Halt with a fault when the driver fell silent while the robot moves."""

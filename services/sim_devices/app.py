@@ -19,14 +19,9 @@ controller fault. The service is ready once the simulated cell streams and both 
 
 from __future__ import annotations
 
-import argparse
 import asyncio
 import contextlib
 import logging
-import os
-import signal
-import sys
-import time
 from collections.abc import Callable
 from typing import TypeVar
 
@@ -38,15 +33,11 @@ from services.sim_devices.settings import Settings
 from services.tactile_gateway.drivers.calibration_file import load_calibration
 from services.tactile_gateway.drivers.fake_pads import FakePads
 from shared import keys
-from shared.bus import Subscription, ZenohBus
+from shared.bus import Subscription
 from shared.cell_config import load_cell
-from shared.clock import SystemClock
-from shared.errors import BusError, ConfigError, DriverError
-from shared.logs import setup_logging
+from shared.errors import BusError, DriverError
 from shared.messages import Message, SimCommand, SimPadForces, SimRobotState
-from shared.runtime import EXIT_CONFIG, EXIT_FAILURE, EXIT_OK, ServiceContext, load_settings
-from shared.settings import SETTINGS_FILE_ENV
-from shared.zenoh_config import client_config
+from shared.runtime import ServiceContext, service_main
 
 log = logging.getLogger("cableroute.sim_devices")
 M = TypeVar("M", bound=Message)
@@ -193,74 +184,9 @@ async def run(ctx: ServiceContext) -> None:
     finally:
         omnicore.close()
         pads.close()
-        log.info("devices down", extra=dict(ctx.counters))  # no health query to ask: see serve
-
-
-async def serve(settings: Settings) -> int:
-    """Open the bus, run until SIGTERM/SIGINT or a failure; the exit code.
-
-    Not `shared.runtime.run_service`: that serves `<service>/health` and publishes
-    `<service>/heartbeat`, and shared/keys.py has no such rows for this service, which is a
-    test and demo device rather than part of a cell. It therefore has a liveliness token
-    and READY=1 (the launcher needs nothing more) but no health query or heartbeat.
-    """
-    clock = SystemClock()
-    conf = client_config(
-        settings.zenoh_connect,
-        base_file=settings.zenoh_config_file,
-        user=settings.zenoh_user,
-        password=settings.zenoh_password,
-    )
-    try:
-        bus = await ZenohBus.open(conf)
-    except BusError as exc:
-        log.error("cannot join the cell", extra={"error": str(exc)})
-        return EXIT_FAILURE
-    ctx = ServiceContext(settings.service, settings, bus, clock, clock.monotonic())
-    stop = asyncio.Event()
-    for sig in (signal.SIGTERM, signal.SIGINT):
-        asyncio.get_running_loop().add_signal_handler(sig, stop.set)
-    task = asyncio.ensure_future(run(ctx))
-    stopped = asyncio.ensure_future(stop.wait())
-    try:
-        await asyncio.wait({task, stopped}, return_when=asyncio.FIRST_COMPLETED)
-        if not task.done():
-            task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await task
-            return EXIT_OK
-        failure = task.exception()
-        if isinstance(failure, ConfigError):
-            log.error("bad configuration", extra={"error": str(failure)})
-            return EXIT_CONFIG
-        if failure is not None:
-            log.error("service failed", exc_info=failure)
-            return EXIT_FAILURE
-        return EXIT_OK
-    finally:
-        stopped.cancel()
-        ctx.state = "stopping"
-        bus.close()
+        log.info("devices down", extra=dict(ctx.counters))
 
 
 def main(argv: list[str] | None = None) -> None:
     """Entry point of `python -m services.sim_devices`."""
-    parser = argparse.ArgumentParser(
-        prog="cableroute sim_devices", description="the simulated cell's devices"
-    )
-    parser.add_argument("--config", help=f"settings file (or ${SETTINGS_FILE_ENV})")
-    args = parser.parse_args(argv)
-    if args.config:
-        os.environ[SETTINGS_FILE_ENV] = args.config
-    try:
-        settings = load_settings(Settings)
-    except ConfigError as exc:
-        setup_logging(Settings.service, "INFO", "json")
-        log.error("bad configuration", extra={"error": str(exc)})
-        sys.exit(EXIT_CONFIG)
-    setup_logging(Settings.service, settings.log_level, settings.log_format)
-    log.info("starting", extra={"pid": os.getpid(), "cell": settings.cell})
-    started = time.monotonic()
-    code = asyncio.run(serve(settings))
-    log.info("exited", extra={"code": code, "ran_s": round(time.monotonic() - started, 3)})
-    sys.exit(code)
+    service_main(Settings, run, argv)
