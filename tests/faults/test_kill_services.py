@@ -106,6 +106,7 @@ class KillProbe:
     states_after: list[str] = field(default_factory=list)
     _moving: asyncio.Event = field(default_factory=asyncio.Event)
     _armed: bool = False
+    _armed_ns: int = 0
     _gone_seen: bool = False
     _tasks: list[asyncio.Task[None]] = field(default_factory=list)
 
@@ -143,6 +144,7 @@ class KillProbe:
                 self.held_ns = status.stamp_ns
         elif status.state == "moving" and status.step >= 1 and not self._armed:
             self._armed = True
+            self._armed_ns = status.stamp_ns
             self._moving.clear()
             self._tasks.append(asyncio.create_task(self._kill_when_moving()))
 
@@ -158,8 +160,8 @@ class KillProbe:
         while True:
             state = await sim.recv()
             self.robot_stamps.append(state.stamp_ns)
-            if state.moving and self.killed_ns is None:
-                self._moving.set()
+            if state.moving and self.killed_ns is None and state.stamp_ns > self._armed_ns:
+                self._moving.set()  # moving on the slide, not on an earlier motion
             elif (
                 not state.moving
                 and self.killed_ns is not None
