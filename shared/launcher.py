@@ -181,12 +181,20 @@ class Launcher:
                 self._fail(f"{child.spec.name} crashed {len(child.restarts) + 1} times")
                 return
             child.restarts.append(now)
-            await asyncio.sleep(0.2 * len(child.restarts))  # back off a little
-            try:
-                await self._start(child)
-            except LaunchError as exc:
-                self._fail(str(exc))
+            if not await self._restart(child):
                 return
+
+    async def _restart(self, child: Child) -> bool:
+        """Back off a little, then start `child` again; False if that was not possible."""
+        await asyncio.sleep(0.2 * len(child.restarts))
+        if child.stopping:  # the cell went down meanwhile: start nothing more
+            return False
+        try:
+            await self._start(child)
+        except LaunchError as exc:
+            self._fail(str(exc))
+            return False
+        return True
 
     def _fail(self, reason: str) -> None:
         log.error("giving up", extra={"reason": reason})
@@ -239,10 +247,10 @@ class Launcher:
         finally:
             for child in self.children.values():
                 child.stopping = True  # no restarts from here on
+            for task in watchers:  # not even one already backing off to restart
+                task.cancel()
             for child in reversed(list(self.children.values())):
                 await self._stop(child)
-            for task in watchers:
-                task.cancel()
             if self._router is not None:
                 self._router.close()  # type: ignore[no-untyped-call]
                 self._router = None

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import sys
 import tempfile
@@ -27,9 +28,16 @@ from shared.bus import Subscription, ZenohBus
 from shared.errors import BusError, SceneError
 from shared.launcher import Launcher, free_port
 from shared.logs import setup_logging
-from shared.messages import RouteStart, RouteSummary, RoutingStatus, SimTruth
+from shared.messages import (
+    MotionStatus,
+    RobotState,
+    RouteStart,
+    RouteSummary,
+    RoutingStatus,
+    SimTruth,
+)
 from shared.scene import Scene, load_scene, parse_scene
-from shared.service_table import SERVICE_TABLE, ServiceSpec
+from shared.service_table import HARDWARE_SIM_TABLE, SERVICE_TABLE, ServiceSpec
 from shared.zenoh_config import client_config
 
 OVERRIDES: dict[str, tuple[str, str, type]] = {
@@ -135,6 +143,17 @@ async def route_once(
             await cell_task
 
 
+async def _robot_still(robot: Subscription[RobotState], *, timeout_s: float) -> None:
+    """Wait until the robot gateway reports the robot not moving (at most `timeout_s`)."""
+
+    async def still() -> None:
+        while robot.last is None or robot.last.status is MotionStatus.MOVING:
+            await robot.wait_received(robot.received + 1)
+
+    with contextlib.suppress(TimeoutError):
+        await asyncio.wait_for(still(), timeout_s)
+
+
 def _supervisor_lost(route_id: str) -> RouteSummary:
     """The summary of a route whose supervisor went away before it could say how it ended."""
     return RouteSummary(
@@ -163,6 +182,7 @@ async def _await_summary(
     """The route's summary; statuses go to `on_status` meanwhile. A supervisor that dies
     mid-route ends it as aborted (nobody else can say how it ended)."""
     supervisor = bus.watch_alive(keys.alive(cell, keys.ROUTING_SUPERVISOR))
+    robot = bus.subscribe(keys.topic("robot.state").key(cell), RobotState, latest_only=True)
     deadline = asyncio.get_running_loop().time() + timeout_s
     while True:
         left = deadline - asyncio.get_running_loop().time()
@@ -171,6 +191,7 @@ async def _await_summary(
         got = await _next_of(summaries, statuses, min(left, 0.1))
         if got is None:
             if not supervisor.alive:
+                await _robot_still(robot, timeout_s=2.0)  # the gateway's deadman stops it
                 return _supervisor_lost(route_id)
         elif isinstance(got, RoutingStatus):
             if on_status is not None:
@@ -227,8 +248,17 @@ def _run(args: argparse.Namespace) -> int:
     except SceneError as exc:
         print(exc, file=sys.stderr)
         return 2
+    specs: Sequence[ServiceSpec] = SERVICE_TABLE
+    env: dict[str, str] = {}
+    if args.hardware_drivers is not None:
+        # The gateways on their hardware drivers against sim_devices' fakes, all placed
+        # by that one cell file (its RWS password comes from CABLEROUTE_RWS_PASSWORD).
+        specs = HARDWARE_SIM_TABLE
+        env["CABLEROUTE_CELL_FILE"] = str(Path(args.hardware_drivers).resolve())
     try:
-        summary, truth = asyncio.run(route_once(scene, args.strategy, timeout_s=args.timeout_s))
+        summary, truth = asyncio.run(
+            route_once(scene, args.strategy, timeout_s=args.timeout_s, specs=specs, env=env)
+        )
     except (BusError, TimeoutError) as exc:
         print(f"route failed to run: {exc}", file=sys.stderr)
         return 1
@@ -261,5 +291,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--json", help="write the summary as JSON here")
     p.add_argument("--plot", help="picture file (default route-<scene>.png)")
     p.add_argument("--timeout-s", type=float, default=600.0)
+    p.add_argument(
+        "--hardware-drivers",
+        metavar="CELL_FILE",
+        help="run the gateways' hardware drivers against the simulated cell's fake devices "
+        "placed by this cell file (e.g. deploy/cells/sim-devices.yaml; set "
+        "CABLEROUTE_RWS_PASSWORD)",
+    )
     add_planner_overrides(p)
     p.set_defaults(func=_run)

@@ -312,12 +312,13 @@ class Supervisor:
             finally:
                 wait.cancel()
 
-    async def newer(self, sub: Subscription[M], what: str) -> M:
-        """A sample that arrives after now (HOLD while none comes, abort past the timeout)."""
-        target = sub.received + 1
+    async def newer(self, sub: Subscription[M], what: str, count: int = 1) -> M:
+        """`count` samples that arrive after now, the newest returned (HOLD while they do not
+        come, abort past the timeout)."""
+        target = sub.received + count
         wait = asyncio.ensure_future(sub.wait_received(target))
         try:
-            done, _ = await asyncio.wait({wait}, timeout=self.s.guard_period_s * 5)
+            done, _ = await asyncio.wait({wait}, timeout=self.s.guard_period_s * 5 * count)
             if not done:
                 r = self.route
                 resume = r.state if r is not None else S.IDLE
@@ -332,12 +333,7 @@ class Supervisor:
 
     async def new_frames(self, count: int) -> TactileFrame:
         """Wait for `count` tactile frames newer than now; the newest (fresh) one."""
-        target = self.tactile.received + count
-        try:
-            await asyncio.wait_for(self.tactile.wait_received(target), self.s.hold_timeout_s)
-        except TimeoutError:
-            raise Abort(AbortReason.SERVICE_MISSING, "no tactile frames") from None
-        return await self.fresh(self.tactile, "tactile frames")
+        return await self.newer(self.tactile, "tactile frames", count)
 
     async def trace(self) -> None:
         """Record the executed TCP path while a route runs."""

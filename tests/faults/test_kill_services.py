@@ -27,6 +27,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.records import Channel
 from mcap.records import Message as McapMessage
@@ -61,6 +62,10 @@ DETECTION_S = {
     keys.ROBOT_GATEWAY: 0.25,
     keys.SIM_CELL: 0.0,
 }
+# Kill this far into a slide planned to last at least MIN_MOTION_S: the slowest detection
+# (the link timeout, 250 ms) and the stop then fall inside the motion.
+INTO_MOTION_S = 0.05
+MIN_MOTION_S = 0.45
 # The supervisor notices a dead simulated cell by its robot state going stale (0.3 s).
 NOTICED_S = {keys.SIM_CELL: 0.3}
 # The supervisor may see the victim's token back a little before this probe does.
@@ -106,6 +111,7 @@ class KillProbe:
     states_after: list[str] = field(default_factory=list)
     _moving: asyncio.Event = field(default_factory=asyncio.Event)
     _armed: bool = False
+    _long_motion: asyncio.Event = field(default_factory=asyncio.Event)
     _armed_ns: int = 0
     _gone_seen: bool = False
     _tasks: list[asyncio.Task[None]] = field(default_factory=list)
@@ -149,8 +155,13 @@ class KillProbe:
             self._tasks.append(asyncio.create_task(self._kill_when_moving()))
 
     async def _kill_when_moving(self) -> None:
+        """Kill a little way into a slide long enough that the stop, not its end, halts
+        the robot."""
+        await self._long_motion.wait()
+        self._moving.clear()
         with contextlib.suppress(TimeoutError):
             await asyncio.wait_for(self._moving.wait(), 2.0)
+        await asyncio.sleep(INTO_MOTION_S)  # the fault's timing, not a wait for readiness
         if self.pid is None:
             raise RuntimeError("probe not armed")
         self.killed_ns = time.time_ns()
@@ -174,6 +185,11 @@ class KillProbe:
         while True:
             req = await motions.recv()
             self.motions.append((req.stamp_ns, req.data_stamp_ns))
+            steps = np.linalg.norm(np.diff(req.positions_m, axis=0), axis=1)
+            duration_s = float(steps.sum()) / req.speed_limit_m_s
+            if self._armed and duration_s >= MIN_MOTION_S and not self._long_motion.is_set():
+                self._armed_ns = req.stamp_ns  # the robot's states of this motion from here
+                self._long_motion.set()
 
     async def _watch_outcomes(self, outcomes: Subscription[MotionOutcome]) -> None:
         while True:
