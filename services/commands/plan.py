@@ -113,7 +113,7 @@ def field_params(scene: Scene, args: argparse.Namespace) -> FieldParams:
         params = FieldParams.model_validate(values)
     except ValidationError as exc:
         raise ConfigError(f"planner overrides: {exc}") from None
-    half_width = 0.5 * scene.planner.gripper.finger_width_m
+    half_width = scene.planner.gripper.reach_m
     for i, ob in enumerate(obstructions_of(scene)):
         if params.falloff_m <= ob.radius_m + half_width:
             raise ConfigError(

@@ -44,7 +44,7 @@ class FittedPath:
     """The fitted path sampled densely, (m, 3) in m, and which fit produced it."""
 
     points_m: F64Array
-    fit: Literal["cubic", "piecewise-cubic", "spline", "point"]
+    fit: Literal["cubic", "piecewise-cubic", "spline", "point", "points"]
 
     @property
     def length_m(self) -> float:

@@ -24,7 +24,13 @@ import numpy as np
 
 from services.field_planner.clearance import min_gap_m
 from services.field_planner.field import PotentialField, build_field
-from services.field_planner.path import fit_path, goal_orientation, goal_poses, quat_axes
+from services.field_planner.path import (
+    FittedPath,
+    fit_path,
+    goal_orientation,
+    goal_poses,
+    quat_axes,
+)
 from services.field_planner.planner import PlanOutcome, default_patience, walk
 from services.field_planner.repulsive import Obstruction
 from services.field_planner.target import find_target
@@ -34,6 +40,9 @@ from shared.params import FieldParams, GripperGeometry
 from shared.scene import Scene
 
 __all__ = ["Obstruction", "PlanOutcome", "PlanResult", "obstructions_of", "plan_step"]
+
+
+_CORE_MARGIN_M = 0.001
 
 
 @dataclass(frozen=True)
@@ -46,7 +55,8 @@ class PlanResult:
     target_m: O_T after the μ rule; local_point_m: O_L; global_point_m: O_G (None without
     a global shape); stuck_at_m: where no progress was detected (None otherwise);
     global_at_curve_end: S_F ended before Δχ, O_G is its end; path_fit: "cubic",
-    "piecewise-cubic", "spline" or "point" (see `path.fit_path`); clearance_m: the smallest
+    "piecewise-cubic", "spline" or "point" (see `path.fit_path`), or "points" (the planner's
+    own points, when the fit cut into a grown solid they kept out of); clearance_m: the smallest
     gap between the fingers and any solid along the fitted path (negative would mean a
     collision; +∞ with nothing in reach).
     """
@@ -106,8 +116,12 @@ def plan_step(
     target = find_target(
         p_e, x_e, lookahead_m, curve, tcp_arc_m or 0.0, params.w_local, params.w_global
     )
-    half_width = 0.5 * gripper.finger_width_m
-    pf = build_field(p_e, target.target_m, obstructions, params, half_width, heading_xy=x_e[:2])
+    half_width = gripper.reach_m
+    # The field's cores are 1 mm wider than the clearance the result must keep: the fixed
+    # 4 mm steps can graze a core's edge by a fraction of a millimetre.
+    pf = build_field(
+        p_e, target.target_m, obstructions, params, half_width + _CORE_MARGIN_M, heading_xy=x_e[:2]
+    )
     o_t = pf.target_m
     raw = walk(
         pf,
@@ -125,6 +139,12 @@ def plan_step(
     else:
         to_fit = steps[: raw.closest_index + 1]
     fitted = fit_path(to_fit, max_deviation_m=params.step_m)
+    if min_gap_m(fitted.points_m, pf.obstructions, half_width) < min(
+        0.0, min_gap_m(to_fit, pf.obstructions, half_width)
+    ):
+        # The smooth fit (within a step of the points) cut into a grown solid the planner's
+        # own points kept out of: move through the points themselves.
+        fitted = FittedPath(np.asarray(to_fit, dtype=np.float64), "points")
 
     if curve is not None and target.global_arc_m is not None:
         q_g = goal_orientation(curve.tangent(target.global_arc_m), y_e, z_e)

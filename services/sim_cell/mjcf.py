@@ -55,8 +55,6 @@ GRIPPER_BIT = 2
 FIXTURE_BIT = 4
 CLIP_BIT = 8
 
-PAD_THICKNESS_M = 0.003
-FINGER_THICKNESS_M = 0.006
 FINGER_REACH_M = 0.05
 """How far the finger structure extends above the pad centre to the palm (along +z of {E})."""
 PALM_MASS_KG = 0.5
@@ -340,8 +338,8 @@ def _gripper_xml(spec: GripperSpec) -> tuple[str, str]:
     palm_cz = FINGER_REACH_M + palm_half[2]
     fingers = []
     for k, sign in ((0, -1.0), (1, 1.0)):
-        pad_y = sign * 0.5 * PAD_THICKNESS_M
-        fin_y = sign * (PAD_THICKNESS_M + 0.5 * FINGER_THICKNESS_M)
+        pad_y = sign * 0.5 * g.pad_thickness_m
+        fin_y = sign * (g.pad_thickness_m + 0.5 * g.finger_thickness_m)
         fingers.append(
             f'<body name="finger{k}" gravcomp="1">'
             f'<joint name="finger{k}" type="slide" axis="0 {_f(sign)} 0" '
@@ -349,10 +347,10 @@ def _gripper_xml(spec: GripperSpec) -> tuple[str, str]:
             f'<inertial pos="0 {_f(fin_y)} {_f(finger_cz)}" mass="{FINGER_MASS_KG}" '
             'diaginertia="2e-5 2e-5 2e-5"/>'
             f'<geom name="pad{k}" type="box" pos="0 {_f(pad_y)} 0" '
-            f'size="{_v([0.5 * g.pad_length_m, 0.5 * PAD_THICKNESS_M, 0.5 * g.pad_height_m])}" '
+            f'size="{_v([0.5 * g.pad_length_m, 0.5 * g.pad_thickness_m, 0.5 * g.pad_height_m])}" '
             f'{bits} {pad_contact} rgba="0.1 0.8 0.1 1"/>'
             f'<geom name="finger{k}_body" type="box" pos="0 {_f(fin_y)} {_f(finger_cz)}" '
-            f'size="{_v([0.5 * g.finger_width_m, 0.5 * FINGER_THICKNESS_M, finger_half_z])}" '
+            f'size="{_v([0.5 * g.finger_width_m, 0.5 * g.finger_thickness_m, finger_half_z])}" '
             f'{bits} friction="{HOSE_FRICTION} 0.005 0.0001" rgba="0.3 0.3 0.3 1"/>'
             "</body>"
         )

@@ -52,7 +52,7 @@ def baseline_path_m(scene: Scene, clipped: list[int], last: int) -> F64Array:
 def baseline_gap_m(scene: Scene, clipped: list[int] | None = None, last: int = 0) -> float:
     """Smallest finger-to-solid gap along the baseline's path (negative: collision)."""
     held = clipped if clipped is not None else [0, len(scene.clips) - 1]
-    half_width = 0.5 * scene.planner.gripper.finger_width_m
+    half_width = scene.planner.gripper.reach_m
     return min_gap_m(baseline_path_m(scene, held, last), obstructions_of(scene), half_width)
 
 
@@ -132,7 +132,7 @@ def field_walk(scene: Scene, field: FieldParams, max_steps: int = 30) -> Walk:
 
 def field_half_width_m(scene: Scene) -> float:
     """w/2 of the scene's gripper."""
-    return 0.5 * scene.planner.gripper.finger_width_m
+    return scene.planner.gripper.reach_m
 
 
 __all__ = ["Walk", "baseline_gap_m", "baseline_path_m", "field_walk", "rest_curve"]

@@ -15,7 +15,7 @@ from shared.params import FieldParams, GripperGeometry
 from .scenes import IDENTITY, START, configuration_iii, quat_z, worst_gap_m
 
 GRIPPER = GripperGeometry(finger_width_m=0.02)
-HALF = 0.5 * GRIPPER.finger_width_m
+HALF = GRIPPER.reach_m
 
 
 def test_configuration_iii_needs_reshaping() -> None:
@@ -58,7 +58,8 @@ def test_path_keeps_clear_of_an_obstacle_in_the_way(ascending: bool, offset: flo
     assert r.path_m[0, 2] == pytest.approx(START[2])
     assert r.path_m[-1, 2] == pytest.approx(r.target_m[2])
     lo, hi = sorted((START[2], r.target_m[2]))
-    assert np.all((r.path_m[:, 2] >= lo - 1e-4) & (r.path_m[:, 2] <= hi + 1e-4))
+    # (the falloff ring the path skirts lifts it by a fraction of a millimetre at most)
+    assert np.all((r.path_m[:, 2] >= lo - 5e-4) & (r.path_m[:, 2] <= hi + 5e-4))
 
 
 def test_ascending_field_mirrors_the_bumps_into_pits() -> None:
@@ -151,8 +152,9 @@ def test_planner_always_terminates_and_reports_consistently(
 def test_reached_paths_keep_clear_on_random_scenes() -> None:
     """Random obstacles, some across the way: every reached fitted path keeps its clearance.
 
-    Obstacles keep r + 2 cm from p_E and O_T (so both are reachable in principle) but may
-    sit anywhere else, right across the straight line between them included.
+    Obstacles keep r + the fingers' reach + 5 mm from p_E and O_T (so both are reachable in
+    principle) but may sit anywhere else, right across the straight line between them
+    included.
     """
     outcomes = []
     for seed in range(80):
@@ -166,7 +168,7 @@ def test_reached_paths_keep_clear_on_random_scenes() -> None:
             centre = START[:2] + rng.uniform(-0.12, 0.12, 2)
             radius = float(rng.uniform(0.005, 0.02))
             ends = (START[:2], target[:2])
-            if min(float(np.linalg.norm(centre - e)) for e in ends) < radius + 0.02:
+            if min(float(np.linalg.norm(centre - e)) for e in ends) < radius + HALF + 0.005:
                 continue
             obs.append(Obstruction(np.array([*centre, rng.uniform(0.09, 0.15)]), radius))
         r = plan_step(START, quat_z(heading), lookahead, None, obs, params, GRIPPER)
