@@ -47,6 +47,14 @@ class AbortReason(enum.StrEnum):
     IMPOSSIBLE = "impossible request"
 
 
+# How a route can end on the cable and the world alone (no fault of the cell): a route run
+# without faults may abort for these, and a fault the cell rode out must not add others.
+WORLD_REASONS = (
+    AbortReason.CABLE_LOST,
+    AbortReason.PLANNER_STUCK,
+    AbortReason.CABLE_PULLED_OUT,
+)
+
 FINAL = frozenset({RoutingState.ROUTED, RoutingState.ABORTED})
 
 _S = RoutingState

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from services.commands.route import route_once
+from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
 from shared.bus import ZenohBus
 from shared.messages import Empty, GripperCommand, Health, RoutingStatus, StopCommand
@@ -42,7 +43,7 @@ async def test_the_default_scenario_routes_or_aborts_safely(tmp_path: Path) -> N
         assert summary.clips_inserted == (2,)
         assert truth.captured == (True, True, True)  # the clip holds the hose at the end
     else:
-        allowed = ("cable lost", "planner stuck", "cable pulled out of a clip")
+        allowed = tuple(r.value for r in WORLD_REASONS)
         assert summary.reason.startswith(allowed), summary.reason
         assert set(summary.clips_inserted) <= {2}
     recordings = await asyncio.to_thread(lambda: sorted(tmp_path.glob("*.mcap")))

@@ -25,6 +25,7 @@ import pytest
 import yaml
 
 from services.commands.route import route_once
+from services.routing_supervisor.machine import WORLD_REASONS
 from services.tactile_gateway.calibration import Calibration, simulated_calibration
 from services.tactile_gateway.drivers.calibration_file import (
     calibration_to_data,
@@ -233,7 +234,7 @@ async def test_the_default_scenario_routes_through_the_hardware_drivers(tmp_path
         assert summary.clips_inserted == (2,)
         assert truth.captured == (True, True, True)
     else:
-        allowed = ("cable lost", "planner stuck", "cable pulled out of a clip")
+        allowed = tuple(r.value for r in WORLD_REASONS)
         assert summary.reason.startswith(allowed), summary.reason
         assert set(summary.clips_inserted) <= {2}
     assert await asyncio.to_thread(lambda: sorted(recordings.glob("*.mcap")))

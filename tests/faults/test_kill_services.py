@@ -34,6 +34,7 @@ from mcap.records import Message as McapMessage
 
 from services.commands.route import route_once
 from services.recorder.drivers.mcap_recover import intact_records
+from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
 from shared.bus import Presence, Subscription, ZenohBus
 from shared.codec import decode
@@ -80,7 +81,7 @@ RESUMING = (
     keys.FIELD_PLANNER,
     keys.ROBOT_GATEWAY,
 )
-ROUTE_ENDINGS = ("cable lost", "planner stuck", "cable pulled out of a clip")
+ROUTE_ENDINGS = tuple(r.value for r in WORLD_REASONS)
 
 
 @dataclass
@@ -113,7 +114,7 @@ class KillProbe:
     _armed: bool = False
     _long_motion: asyncio.Event = field(default_factory=asyncio.Event)
     _armed_ns: int = 0
-    _gone_seen: bool = False
+    _presence: Presence | None = None
     _tasks: list[asyncio.Task[None]] = field(default_factory=list)
 
     async def arm(self, launcher: Launcher, bus: ZenohBus) -> None:
@@ -138,8 +139,8 @@ class KillProbe:
             asyncio.create_task(self._watch_robot(sim)),
             asyncio.create_task(self._watch_motions(motions)),
             asyncio.create_task(self._watch_outcomes(outcomes)),
-            asyncio.create_task(self._watch_back(presence)),
         ]
+        self._presence = presence
 
     def on_status(self, bus: ZenohBus, status: RoutingStatus) -> None:
         """`on_status` hook: kill once the supervisor slides along the cable."""
@@ -166,6 +167,8 @@ class KillProbe:
             raise RuntimeError("probe not armed")
         self.killed_ns = time.time_ns()
         os.kill(self.pid, signal.SIGKILL)
+        if self._presence is not None:
+            self._tasks.append(asyncio.create_task(self._watch_back(self._presence)))
 
     async def _watch_robot(self, sim: Subscription[SimRobotState]) -> None:
         while True:
@@ -205,15 +208,11 @@ class KillProbe:
                 self.gateway_stop_reason = out.reason
 
     async def _watch_back(self, presence: Presence) -> None:
+        """From the kill: the victim's token gone, then back (the launcher restarted it)."""
         token = keys.alive(self.cell, self.victim)
-        while True:
-            await presence.changed.wait()
-            presence.changed.clear()
-            gone_then_back = self.killed_ns is not None and token in presence.alive
-            if gone_then_back and self.back_ns is None and self._gone_seen:
-                self.back_ns = time.time_ns()
-            if self.killed_ns is not None and token not in presence.alive:
-                self._gone_seen = True
+        await presence.wait_gone(token)
+        await presence.wait_for({token})
+        self.back_ns = time.time_ns()
 
     def close(self) -> None:
         """Stop the watchers."""

@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from services.commands.route import route_once
+from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
 from shared.bus import Subscription, ZenohBus
 from shared.launcher import Launcher
@@ -27,7 +28,7 @@ pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
 LOSSY = StreamFaults(drop=0.1, jitter_s=0.05)
-ROUTE_ENDINGS = ("cable lost", "planner stuck", "cable pulled out of a clip")
+ROUTE_ENDINGS = tuple(r.value for r in WORLD_REASONS)
 
 
 @dataclass
@@ -90,15 +91,10 @@ async def test_ten_percent_loss_and_50_ms_jitter_route_or_abort_safely(
 class _FreezePads:
     """Freezes the pad stream once the robot slides along the cable; thaws it 1 s later."""
 
-    bus: ZenohBus | None = None
     cell: str = ""
     states_after: list[str] = field(default_factory=list)
     frozen: bool = False
     _task: asyncio.Task[None] | None = None
-
-    async def arm(self, launcher: Launcher, bus: ZenohBus) -> None:
-        del launcher
-        self.bus = bus
 
     def on_status(self, bus: ZenohBus, status: RoutingStatus) -> None:
         if self.frozen:
@@ -123,7 +119,6 @@ async def test_a_pad_stream_frozen_for_a_second_holds_then_resumes(tmp_path: Pat
         timeout_s=300,
         cell=probe.cell,
         env={"RECORDER_OUTPUT_DIR": str(tmp_path)},
-        on_up=probe.arm,
         on_status=probe.on_status,
     )
     print(f"\npads frozen 1 s: {summary.outcome} ({summary.reason or 'all clips in'})")

@@ -22,6 +22,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from services.commands.route import route_once
+from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
 from shared.bus import ZenohBus
 from shared.codec import encoding_for
@@ -37,7 +38,7 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[2]
 CELL = "fuzz"
 CELL_ROUTE = "fuzz-route"
-ROUTE_ENDINGS = ("cable lost", "planner stuck", "cable pulled out of a clip")
+ROUTE_ENDINGS = tuple(r.value for r in WORLD_REASONS)
 PER_KEY = 1000
 
 # Who listens to what (topic table name → subscribing services).

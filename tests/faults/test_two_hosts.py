@@ -30,6 +30,7 @@ from pathlib import Path
 
 import pytest
 
+from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
 from shared.bus import Subscription, ZenohBus
 from shared.launcher import RouterProcess, running_cell
@@ -275,7 +276,7 @@ async def test_the_default_scenario_routes_across_the_link(hosts: Hosts, tmp_pat
         assert summary.clips_inserted == (2,)
         assert truth.captured == (True, True, True)
     else:
-        allowed = ("cable lost", "planner stuck", "cable pulled out of a clip")
+        allowed = tuple(r.value for r in WORLD_REASONS)
         assert summary.reason.startswith(allowed), summary.reason
         assert set(summary.clips_inserted) <= {2}
 
