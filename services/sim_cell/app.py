@@ -230,7 +230,8 @@ class SimCell:
                     sim_time_s=e.time_s,
                     kind="captured",
                     clip=e.clip_index,
-                    detail=f"{e.error_m * 1000:.1f} mm from the clip point",
+                    detail=f"{e.error_m * 1000:.1f} mm from the clip point, "
+                    f"{e.arc_offset_m * 1000:+.1f} mm of arc from s_i",
                 )
             elif isinstance(e, CableLeftClip):
                 msg = SimEvent(

@@ -57,6 +57,10 @@ from shared.scene import Scene
 TAXEL_SIGMA_M = 0.002
 """Standard deviation of the Gaussian each pad contact is spread with."""
 CAPTURE_TOLERANCE_M = 0.004
+# A clip takes the stretch of hose lying in its channel, wherever along the hose that is;
+# the model of which vertices it then holds stays right within this much of arc of s_i.
+CAPTURE_ARC_WINDOW_M = 0.006
+_CAPTURE_ARC_STEP_M = 0.0005
 CAPTURE_MAX_ANGLE_RAD = math.radians(30.0)
 CAPTURE_RAMP_S = 0.05
 """Captured vertices are pulled from where they are to their clip positions over this time."""
@@ -102,11 +106,13 @@ class Collision:
 
 @dataclass(frozen=True)
 class CableCaptured:
-    """A clip took the hose; ``error_m`` is how far the hose was from the clip point."""
+    """A clip took the hose; ``error_m`` is how far the hose was from the clip point, and
+    ``arc_offset_m`` how far along the hose from s_i the stretch it took is centred."""
 
     time_s: float
     clip_index: int
     error_m: float
+    arc_offset_m: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -728,6 +734,13 @@ class SimWorld:
         edge = pts[k + 1] - pts[k]
         return pts[k] + t * edge, edge / np.linalg.norm(edge)
 
+    def _hose_points(self, arcs_m: F64Array) -> F64Array:
+        """Hose points (k, 3) at rest arc lengths (k,) m inside the hose (linear interp.)."""
+        pts = np.asarray(self.data.flexvert_xpos)
+        return np.stack(
+            [np.interp(arcs_m, self.cell.layout.arcs_m, pts[:, a]) for a in range(3)], axis=1
+        )
+
     def edge_strain(self) -> F64Array:
         """Relative stretch of every edge (n,), dimensionless."""
         lengths = np.linalg.norm(np.diff(self.hose_centreline(), axis=0), axis=1)
@@ -742,10 +755,11 @@ class SimWorld:
     def try_capture(self, clip_index: int) -> bool:
         """Capture the hose in intermediate clip ``clip_index`` (0-based) if it is in the clip.
 
-        Captures when the hose point at the clip's arc length is within 4 mm of the clip
-        point and the hose runs within 30° of the clip axis; the held vertices are then
-        pulled onto the clip's straight stretch over 50 ms. Returns True if captured (also
-        when it already was).
+        Captures when a point of the hose within ±6 mm of arc of the clip's s_i lies within
+        4 mm of the clip point and the hose there runs within 30° of the clip axis (a clip
+        takes whatever stretch lies in its channel; ΔS is known to a few mm only). The held
+        vertices are then pulled onto the clip's straight stretch, centred on that point,
+        over 50 ms. Returns True if captured (also when it already was).
         """
         scene = self._scene()
         site = next((s for s in self.cell.capture_sites if s.clip_index == clip_index), None)
@@ -756,24 +770,28 @@ class SimWorld:
         if clip_index in self._captures:
             return True
         clip = scene.clips[clip_index]
-        point, tangent = self.hose_point(site.arc_m)
-        error = float(np.linalg.norm(point - np.asarray(clip.position_m)))
+        clip_point = np.asarray(clip.position_m)
+        window = np.arange(-CAPTURE_ARC_WINDOW_M, CAPTURE_ARC_WINDOW_M + 1e-12, _CAPTURE_ARC_STEP_M)
+        points = self._hose_points(site.arc_m + window)
+        errors = np.linalg.norm(points - clip_point, axis=1)
+        best = int(np.argmin(errors))
+        error = float(errors[best])
+        _, tangent = self.hose_point(site.arc_m + float(window[best]))
         axis = np.asarray(clip.axis)
         if error > CAPTURE_TOLERANCE_M or float(tangent @ axis) < math.cos(CAPTURE_MAX_ANGLE_RAD):
             return False
+        centre_arc = site.arc_m + float(window[best])
         m = self.model
         arcs = self.cell.layout.arcs_m
         eq_ids = [m.equality(f"cap{clip_index}_{v}").id for v in site.vertices]
         start = np.array([self.data.flexvert_xpos[v] for v in site.vertices])
-        target = np.asarray(clip.position_m) + np.outer(
-            arcs[list(site.vertices)] - site.arc_m, axis
-        )
+        target = clip_point + np.outer(arcs[list(site.vertices)] - centre_arc, axis)
         for e, s in zip(eq_ids, start, strict=True):
             m.eq_data[e, 0:3] = 0.0
             m.eq_data[e, 3:6] = s
             self.data.eq_active[e] = 1
         self._captures[clip_index] = _Capture(eq_ids, start, target)
-        self._events.append(CableCaptured(self.time_s, clip_index, error))
+        self._events.append(CableCaptured(self.time_s, clip_index, error, centre_arc - site.arc_m))
         return True
 
     def captured(self) -> frozenset[int]:
