@@ -84,6 +84,7 @@ _FINAL_COMMAND = {
 }
 _UP = np.array([0.0, 0.0, 1.0])
 _REACHED_TOLERANCE_M = 0.004
+_OVER_CLIP_M = 0.03  # TCP height above a clip point when moving over it, fingers open
 _Q_RESENSE_M = 0.002
 _NEAR_TARGET_FRACTION = 0.3
 _OFF_CABLE_M = 0.005  # the estimator accepts a span taut within this
@@ -126,6 +127,17 @@ class Route:
 
 def _pose(state: RobotState) -> TcpPose:
     return TcpPose(state.tcp.position_m, state.tcp.orientation_wxyz)
+
+
+def _slid_m(positions_m: F64Array, quats_wxyz: F64Array) -> float:
+    """ΔS of an executed sliding motion: its chord (or its projection on x_E, if longer).
+
+    A step is a few cm along a cable bent gently, so the chord is within a fraction of a
+    percent of the arc; the length of the measured 250 Hz trace would add its noise, and
+    the projection on x_E alone undercounts wherever the cable turns.
+    """
+    chord = float(np.linalg.norm(positions_m[-1] - positions_m[0]))
+    return max(chord, travelled_along_cable_m(positions_m, quats_wxyz), 0.0)
 
 
 def _near_enough(result: PlanResult, tcp: TcpPose, scene: Scene) -> bool:
@@ -590,8 +602,11 @@ class Supervisor:
 
         ΔS is integrated from motions and drifts; the cable between two holders is at
         least as long as their distance. So s̄ ≥ |p_E − p_last| and the rest of the arc to
-        the next clipped clip ≥ |p_E − p_next| (with a millimetre to spare). If no s̄ fits,
-        the TCP is not on the cable any more.
+        the next clipped clip ≥ |p_E − p_next| (with a millimetre to spare on that side,
+        which is long). No spare on the near side: just after a clipping the gripper closes
+        a few cm from the clip on its axis, and a millimetre too much on a stretch that short
+        is a straight tube squeezed 5 % shorter (the estimate then pulled 57 N on the clip).
+        If no s̄ fits, the TCP is not on the cable any more.
         """
         clips = r.scene.clips
         last = r.next_clip - 1
@@ -607,10 +622,10 @@ class Supervisor:
                 AbortReason.CABLE_LOST,
                 f"the TCP is {(lower - upper) * 1000:.1f} mm off any place the cable can be",
             )
-        if lower + spare > upper - spare:
+        if lower > upper - spare:
             fitted = 0.5 * (lower + upper)  # taut on both sides: the only place left
         else:
-            fitted = float(np.clip(r.sbar_m, lower + spare, upper - spare))
+            fitted = float(np.clip(r.sbar_m, lower, upper - spare))
         if abs(fitted - r.sbar_m) > 0.002:
             log.info(
                 "ΔS corrected by the geometry",
@@ -782,8 +797,34 @@ class Supervisor:
                 f"pad forces {local.pad_force_n[0]:.2f}, {local.pad_force_n[1]:.2f} N",
             )
 
+    async def _align(
+        self, r: Route, tcp: TcpPose, local: LocalShape, touch: TouchParams
+    ) -> tuple[TcpPose, LocalShape]:
+        """Compensate q, then α and γ; the aligned pose and the reading to plan from."""
+        speed = r.scene.planner.motion.speed_limit_m_s
+        self.goto(
+            S.ALIGNING,
+            f"α {np.degrees(local.alpha_rad):.1f}°, "
+            f"q {local.q_m * 1000:.1f} mm, γ {np.degrees(local.gamma_rad):.1f}°",
+        )
+        sensed = local
+        if abs(local.q_m) > _Q_RESENSE_M:
+            # q first (a translation); α and γ are read again with the cable centred,
+            # since the pads see the cable's direction poorly near their edge.
+            await self.move([compensate_q(tcp, local.q_m)], speed, "align q")
+            frame = await self.new_frames(2)
+            local = await asyncio.to_thread(
+                estimate_local_shape, frame.forces_n, r.opening_d_m, touch
+            )
+            self._check_touch(local)
+            state = await self.fresh(self.robot, "robot state")
+            tcp = _pose(state)
+        tcp = align(tcp, _trusted(local, touch))
+        await self.move([tcp], speed, "align")
+        return tcp, (sensed if abs(sensed.q_m) > abs(local.q_m) else local)
+
     async def _step(self, r: Route, touch: TouchParams) -> None:
-        """Sense, align, estimate, plan, move; or clip once ΔS has reached the clip."""
+        """Sense, align, estimate, plan, move; or clip once the grasp point is near."""
         scene = r.scene
         speed = scene.planner.motion.speed_limit_m_s
         self.goto(S.SENSING)
@@ -791,34 +832,15 @@ class Supervisor:
         local = await asyncio.to_thread(estimate_local_shape, frame.forces_n, r.opening_d_m, touch)
         self._check_touch(local)
         clip = scene.clips[r.next_clip - 1]
-        target = (clip.arc_to_next_m or 0.0) + self.s.insert_offset_m
-        remaining = target - r.sbar_m
-        if remaining <= _REACHED_TOLERANCE_M:
-            await self._clip(r)
-            return
+        # The grasp point: grasp_before_m of arc before the next clip.
+        remaining = (clip.arc_to_next_m or 0.0) - self.s.grasp_before_m - r.sbar_m
         state = await self.fresh(self.robot, "robot state")
         tcp = _pose(state)
         if not aligned(local):
-            self.goto(
-                S.ALIGNING,
-                f"α {np.degrees(local.alpha_rad):.1f}°, "
-                f"q {local.q_m * 1000:.1f} mm, γ {np.degrees(local.gamma_rad):.1f}°",
-            )
-            sensed = local
-            if abs(local.q_m) > _Q_RESENSE_M:
-                # q first (a translation); α and γ are read again with the cable centred,
-                # since the pads see the cable's direction poorly near their edge.
-                await self.move([compensate_q(tcp, local.q_m)], speed, "align q")
-                frame = await self.new_frames(2)
-                local = await asyncio.to_thread(
-                    estimate_local_shape, frame.forces_n, r.opening_d_m, touch
-                )
-                self._check_touch(local)
-                state = await self.fresh(self.robot, "robot state")
-                tcp = _pose(state)
-            tcp = align(tcp, _trusted(local, touch))
-            await self.move([tcp], speed, "align")
-            local = sensed if abs(sensed.q_m) > abs(local.q_m) else local
+            tcp, local = await self._align(r, tcp, local, touch)
+        if remaining <= self.s.final_slide_m:
+            await self._clip(r, tcp, remaining)
+            return
         trusted = _trusted(local, touch)
         la = lookahead(
             trusted.alpha_rad, trusted.q_m, trusted.gamma_rad, remaining, scene.planner.lookahead
@@ -842,17 +864,20 @@ class Supervisor:
             goals = [TcpPose(tcp.position_m + la.delta_chi_m * tcp.x_axis, tcp.quat_wxyz)]
             r.planned.append(np.array([tcp.position_m, goals[0].position_m]))
         self.goto(S.MOVING)
-        p, q = await self.move(goals, speed, f"step {r.step}")
-        # ΔS: the chord of the executed sliding step. A step is a few cm along a cable bent
-        # gently, so the chord is within a fraction of a percent of the arc; the length of
-        # the measured 250 Hz trace would add its noise, and the projection on x_E alone
-        # undercounts wherever the cable turns.
-        r.sbar_m += max(float(np.linalg.norm(p[-1] - p[0])), travelled_along_cable_m(p, q), 0.0)
+        r.sbar_m += _slid_m(*await self.move(goals, speed, f"step {r.step}"))
 
-    async def _clip(self, r: Route) -> None:
-        """Grasp, insert into the next clip with the scripted skill, reopen to D."""
+    async def _clip(self, r: Route, tcp: TcpPose, remaining_m: float) -> None:
+        """Slide the last `remaining_m` to the grasp point, grasp, insert the stretch ahead
+        into the next clip with the scripted skill, reopen to D past the clip."""
         clip_index = r.next_clip
         clip = r.scene.clips[clip_index]
+        if remaining_m > _REACHED_TOLERANCE_M:
+            # The sensed cable's direction, no field: the clip's repulsion would keep the
+            # TCP out of the last centimetres (the fingers stop short of the clip's jaws).
+            self.goto(S.FINAL_SLIDE, f"{remaining_m * 1000:.1f} mm to the grasp point")
+            to = TcpPose(tcp.position_m + remaining_m * tcp.x_axis, tcp.quat_wxyz)
+            speed = r.scene.planner.motion.speed_limit_m_s
+            r.sbar_m += _slid_m(*await self.move([to], speed, "final slide"))
         self.goto(S.GRASPING, f"ΔS {r.sbar_m * 1000:.0f} mm at clip {clip_index + 1}")
         await self.gripper(0.0, self.s.grasp_force_n)  # close fully: the force limit grips
         self.goto(S.CLIPPING, f"clip {clip_index + 1}")
@@ -860,19 +885,25 @@ class Supervisor:
         state = await self.fresh(self.robot, "robot state")
         tcp = _pose(state)
         x_axis = clipping_x_axis(clip, tcp)
-        shifted = clip.model_copy(
-            update={
-                "position_m": tuple(np.asarray(clip.position_m) + self.s.insert_offset_m * x_axis)
-            }
-        )
         steps = clipping_poses(
-            shifted,
+            clip,
             tcp,
             ClippingParams(
-                approach_height_m=self.s.approach_height_m, press_depth_m=self.s.press_depth_m
+                approach_height_m=self.s.approach_height_m,
+                press_depth_m=self.s.press_depth_m,
+                grasp_before_m=self.s.grasp_before_m,
+                sweep_m=self.s.sweep_m,
+                sweep_passes=self.s.sweep_passes,
             ),
         )
+        loose = False
         for step in steps:
+            if step.loose != loose:
+                loose = step.loose
+                if loose:
+                    await self.gripper(r.opening_d_m, self.s.slide_force_n)
+                else:
+                    await self.gripper(0.0, self.s.grasp_force_n)
             await self.move([step.pose], self.s.clipping_speed_m_s, f"clipping: {step.name}")
         self.goto(S.REOPENING)
         # Let go wide and lift clear, so nothing pulls on the clip just filled; then slide
@@ -880,10 +911,12 @@ class Supervisor:
         await self.gripper(self.s.approach_opening_m, self.s.slide_force_n)
         state = await self.fresh(self.robot, "robot state")
         tcp = _pose(state)
+        # Over the clip (the open fingers straddle its jaws) to past it.
         clip_point = np.asarray(clip.position_m)
-        lift = TcpPose(tcp.position_m + (self.s.press_depth_m + 0.02) * _UP, tcp.quat_wxyz)
-        on = clip_point + (self.s.insert_offset_m + self.s.clear_after_clip_m) * x_axis
-        above = TcpPose(on + 0.02 * _UP, tcp.quat_wxyz)
+        over = clip_point[2] + _OVER_CLIP_M
+        lift = TcpPose(np.array([*tcp.position_m[:2], over]), tcp.quat_wxyz)
+        on = clip_point + self.s.clear_after_clip_m * x_axis
+        above = TcpPose(np.array([*on[:2], over]), tcp.quat_wxyz)
         down = TcpPose(on, tcp.quat_wxyz)
         await self.move([lift, above, down], self.s.clipping_speed_m_s, "clear of the clip")
         await self.gripper(r.opening_d_m, self.s.slide_force_n)
@@ -905,7 +938,10 @@ class Supervisor:
             )
         r.clipped.append(clip_index)
         r.next_clip += 1
-        r.sbar_m = self.s.insert_offset_m + self.s.clear_after_clip_m
+        r.sbar_m = self.s.clear_after_clip_m
+        # The cable is held differently now: the last shape is no start for the next (a warm
+        # start from it found a buckled rest shape pulling 57 N on the new clip).
+        r.nodes_m = None
 
     async def serve(self) -> None:
         """Run routes as they are asked for, one at a time."""

@@ -1,13 +1,30 @@
 """The scripted clipping skill's poses (paper §V): approach above the clip, then insert.
 
-Clipping runs without the potential field: after the fingers have closed firmly on the
-cable at ΔS ≥ s_i, the TCP goes through
+Clipping runs without the potential field. The fingers have closed firmly on the cable
+`grasp_before_m` of arc before the clip (the field brings them to within a short slide of
+there: a clip's repulsion keeps the TCP out of its neighbourhood, so the gripper cannot
+reach past a clip the cable runs close to). The stretch ahead of the fingers is then laid
+into the clip: the TCP goes through
 
 1. `lift` (only when the TCP is below the approach height and `lift_first` is set): straight
    up to the approach height, orientation unchanged, so that the move over to the clip
    does not sweep through it;
-2. `approach`: `approach_height_m` above the clip point p_i, in the clipping orientation;
-3. `insert`: at p_i, `press_depth_m` lower (to snap the cable in), same orientation.
+2. `approach`: `approach_height_m` above the insertion point, in the clipping orientation;
+   the insertion point is p_i − grasp_before_m·x_E, so that the held stretch, running on
+   along x_E, reaches the clip point after the `grasp_before_m` of cable between them;
+3. `insert`: down to the insertion point, at the clip's height;
+4. `press 1` … `press n` (`sweep_passes` of them), then `centre`, with the fingers eased
+   back to D (`loose`: the cable slips between the pads at the sliding force, below any
+   clip's retention force, so once the clip has taken it the moves on cannot pull it out
+   again; held firmly, they did, in the simulated cell): on down to
+   `press_depth_m` below the clip's height in a zig-zag across the clip's axis, ∓`sweep_m`
+   to either side in turn, and back to the axis at the bottom. The TCP goes below the
+   clip's height because the free stretch leaves the pads pitched up (they hold it between
+   two flat faces, which resist turning in their plane only by friction); it zig-zags
+   because where the free stretch lands across the clip is known to a few millimetres only
+   (the pads' compliance lets it turn, and it bends back towards where it lay): a channel
+   catches a cable pressed down into it and moved across its mouth, as when a person clips
+   a hose. With `sweep_passes` = 0, `insert` goes straight to the bottom.
 
 Clipping orientation: x_E along the clip's axis (cos θ_i, sin θ_i, 0), so that the held
 stretch of cable lies in the clip; z_E straight up (the wrist above the fingertips,
@@ -16,6 +33,10 @@ the one that keeps y_E on the same side as the current y_E is used (y_E·y_E,now
 the fingers do not swap sides and the cable is not twisted; with a level TCP sliding
 forwards, that is also the heading closest to the current x_E. If the current y_E is
 vertical (no side to keep), the heading closest to the current x_E is used.
+
+The skill's lengths fit the clip's body, not the enclosing cylinder of radius r_i that the
+field keeps the fingers away from: the pads' front edge stops `grasp_before_m` − half a
+pad length before p_i, which must clear the clip's jaws along its axis.
 """
 
 from __future__ import annotations
@@ -37,28 +58,42 @@ _SIDE_UNDECIDED = 1e-6
 class ClippingParams:
     """Geometry of the scripted clipping skill (m)."""
 
-    approach_height_m: float = 0.03
+    approach_height_m: float = 0.015
     """Height of the approach pose above the clip point."""
-    press_depth_m: float = 0.0
+    press_depth_m: float = 0.01
     """How far below the clip point the insertion pose goes."""
+    grasp_before_m: float = 0.024
+    """Arc of cable between the fingers' centre and the clip point when inserting."""
+    sweep_m: float = 0.008
+    """How far across the clip's axis the zig-zag goes to either side."""
+    sweep_passes: int = 8
+    """Legs of the zig-zag down from the clip's height to the bottom (0: straight down)."""
     lift_first: bool = True
     """Lift to the approach height before moving over the clip."""
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.approach_height_m) and self.approach_height_m > 0.0):
-            raise ValueError(
-                f"approach_height_m must be finite and > 0, got {self.approach_height_m}"
-            )
-        if not (math.isfinite(self.press_depth_m) and self.press_depth_m >= 0.0):
-            raise ValueError(f"press_depth_m must be finite and >= 0, got {self.press_depth_m}")
+        for name, low, strict in (
+            ("approach_height_m", 0.0, True),
+            ("press_depth_m", 0.0, False),
+            ("grasp_before_m", 0.0, False),
+            ("sweep_m", 0.0, False),
+        ):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value < low or (strict and value == low):
+                bound = ">" if strict else ">="
+                raise ValueError(f"{name} must be finite and {bound} 0, got {value}")
+        if self.sweep_passes < 0:
+            raise ValueError(f"sweep_passes must be >= 0, got {self.sweep_passes}")
 
 
 @dataclass(frozen=True)
 class ClipStep:
-    """One pose of the skill, named `lift`, `approach` or `insert`."""
+    """One pose of the skill, named `lift`, `approach`, `insert`, `press k` or `centre`,
+    and whether the fingers hold the cable firmly for it or only at D (`loose`)."""
 
     name: str
     pose: TcpPose
+    loose: bool = False
 
 
 def clipping_x_axis(clip: Clip, current: TcpPose) -> F64Array:
@@ -71,23 +106,41 @@ def clipping_x_axis(clip: Clip, current: TcpPose) -> F64Array:
     return heading if float(heading @ current.x_axis) >= 0.0 else -heading
 
 
+def insertion_point(clip: Clip, current: TcpPose, params: ClippingParams | None = None) -> F64Array:
+    """Where (3,) m the TCP inserts, at the clip's height: p_i − grasp_before_m·x_E."""
+    p = params if params is not None else ClippingParams()
+    return np.array(clip.position_m, dtype=np.float64) - p.grasp_before_m * clipping_x_axis(
+        clip, current
+    )
+
+
 def clipping_poses(
     clip: Clip, current: TcpPose, params: ClippingParams | None = None
 ) -> tuple[ClipStep, ...]:
     """The skill's poses from the current TCP pose to the insertion into `clip`."""
     p = params if params is not None else ClippingParams()
-    clip_point = np.array(clip.position_m, dtype=np.float64)
     x_axis = clipping_x_axis(clip, current)
-    approach_z = clip_point[2] + p.approach_height_m
+    point = insertion_point(clip, current, p)
+    approach_z = point[2] + p.approach_height_m
     steps: list[ClipStep] = []
     if p.lift_first and current.position_m[2] < approach_z:
         lifted = current.position_m.copy()
         lifted[2] = approach_z
         steps.append(ClipStep("lift", TcpPose(lifted, current.quat_wxyz)))
-    steps.append(
-        ClipStep("approach", TcpPose.from_axes(clip_point + p.approach_height_m * _UP, x_axis, _UP))
-    )
-    steps.append(
-        ClipStep("insert", TcpPose.from_axes(clip_point - p.press_depth_m * _UP, x_axis, _UP))
-    )
+
+    def at(name: str, position: F64Array, loose: bool = False) -> ClipStep:
+        return ClipStep(name, TcpPose.from_axes(position, x_axis, _UP), loose)
+
+    bottom = point - p.press_depth_m * _UP
+    steps.append(at("approach", point + p.approach_height_m * _UP))
+    if p.sweep_passes == 0:
+        steps.append(at("insert", bottom))
+        return tuple(steps)
+    steps.append(at("insert", point))
+    across = np.cross(_UP, x_axis)
+    for k in range(1, p.sweep_passes + 1):
+        side = -1.0 if k % 2 else 1.0
+        depth = p.press_depth_m * k / p.sweep_passes
+        steps.append(at(f"press {k}", point - depth * _UP + side * p.sweep_m * across, True))
+    steps.append(at("centre", bottom, True))
     return tuple(steps)

@@ -23,7 +23,8 @@ class RoutingState(enum.StrEnum):
     ESTIMATING = "estimating"  # global shape S_F
     PLANNING = "planning"  # the potential field and its path
     MOVING = "moving"  # sliding along the planned path; ΔS integrated after
-    GRASPING = "grasping"  # ΔS ≥ s_i: close firmly
+    FINAL_SLIDE = "final_slide"  # the last cm to the grasp point along the sensed cable
+    GRASPING = "grasping"  # at the grasp point before c_i: close firmly
     CLIPPING = "clipping"  # the scripted skill: approach pose, insertion pose
     REOPENING = "reopening"  # back to D, on to the next clip
     HOLDING = "holding"  # inputs stale or a service missing: wait for fresh data
@@ -63,11 +64,12 @@ TRANSITIONS: dict[RoutingState, frozenset[RoutingState]] = {
     _S.WAITING: frozenset({_S.APPROACHING}),
     _S.APPROACHING: frozenset({_S.CLOSING}),
     _S.CLOSING: frozenset({_S.SENSING}),
-    _S.SENSING: frozenset({_S.ALIGNING, _S.ESTIMATING, _S.PLANNING, _S.GRASPING}),
-    _S.ALIGNING: frozenset({_S.ESTIMATING, _S.PLANNING}),
+    _S.SENSING: frozenset({_S.ALIGNING, _S.ESTIMATING, _S.PLANNING, _S.FINAL_SLIDE, _S.GRASPING}),
+    _S.ALIGNING: frozenset({_S.ESTIMATING, _S.PLANNING, _S.FINAL_SLIDE, _S.GRASPING}),
     _S.ESTIMATING: frozenset({_S.PLANNING}),
     _S.PLANNING: frozenset({_S.MOVING}),
-    _S.MOVING: frozenset({_S.SENSING, _S.GRASPING}),
+    _S.MOVING: frozenset({_S.SENSING}),
+    _S.FINAL_SLIDE: frozenset({_S.GRASPING}),
     _S.GRASPING: frozenset({_S.CLIPPING}),
     _S.CLIPPING: frozenset({_S.REOPENING}),
     _S.REOPENING: frozenset({_S.SENSING, _S.ROUTED}),

@@ -45,27 +45,37 @@ class Settings(ServiceSettings):
     closing_start_m: float = Field(0.014, gt=0, description="fast close to here, then step")
     slide_force_n: float = Field(1.5, gt=0, description="finger force limit while sliding")
     grasp_force_n: float = Field(5.0, gt=0, description="finger force limit when grasping")
-    insert_offset_m: float = Field(
+    grasp_before_m: float = Field(
+        0.024,
+        gt=0,
+        description="grasp this far (arc) before the clip and lay the stretch ahead of the "
+        "fingers into it (the pads' front edge then clears the clip's jaws)",
+    )
+    final_slide_m: float = Field(
         0.02,
         ge=0,
-        description="TCP this far past the clip point along the clip axis when inserting "
-        "(the pads clear the clip's jaws)",
+        description="once the grasp point is this close along the cable, slide the rest "
+        "along the sensed cable without the field (whose clip repulsion keeps the TCP out)",
     )
+    sweep_m: float = Field(
+        0.008, ge=0, description="the insertion zig-zags this far across the clip either way"
+    )
+    sweep_passes: int = Field(8, ge=0, description="legs of the insertion's zig-zag")
     clear_after_clip_m: float = Field(
-        0.03,
-        ge=0,
-        description="slide this far along the cable after reopening, so the next estimate "
-        "holds the gripper's and the clip's model links apart",
+        0.05,
+        gt=0,
+        description="close on the cable again this far past the clip point, so the next "
+        "estimate holds the gripper's and the clip's model links apart",
     )
     start_arc_m: float = Field(0.06, gt=0, description="where to grasp past c_1 (arc length)")
     approach_height_m: float = Field(
         0.015, gt=0, description="clipping approach height: the hose clears the jaws"
     )
     press_depth_m: float = Field(
-        0.02,
+        0.01,
         ge=0,
-        description="insertion goes this far below the clip point (the held "
-        "stretch bows up between the fingers and the clip)",
+        description="insertion goes this far below the clip point (the free stretch "
+        "leaves the pads pitched up)",
     )
     clipping_speed_m_s: float = Field(0.05, gt=0)
     approach_speed_m_s: float = Field(0.1, gt=0)

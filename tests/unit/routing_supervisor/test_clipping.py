@@ -1,4 +1,5 @@
-"""The scripted clipping skill's poses: approach above, insert at the clip, y_E kept."""
+"""The scripted clipping skill's poses: approach above, insert before the clip, sweep
+across it, y_E kept."""
 
 from __future__ import annotations
 
@@ -26,7 +27,10 @@ def level_pose(position: tuple[float, float, float], yaw_rad: float) -> TcpPose:
 def test_approach_then_insert_along_the_clip_axis() -> None:
     clip = clip_at(0.0)
     current = level_pose((0.28, 0.1, 0.1), 0.05)
-    steps = clipping_poses(clip, current, ClippingParams(approach_height_m=0.03))
+    params = ClippingParams(
+        approach_height_m=0.03, press_depth_m=0.0, grasp_before_m=0.0, sweep_passes=0
+    )
+    steps = clipping_poses(clip, current, params)
     assert [s.name for s in steps] == ["approach", "insert"]
     approach, insert = steps[0].pose, steps[1].pose
     np.testing.assert_allclose(approach.position_m, [0.3, 0.1, 0.08])
@@ -35,6 +39,35 @@ def test_approach_then_insert_along_the_clip_axis() -> None:
         np.testing.assert_allclose(pose.x_axis, [1.0, 0.0, 0.0], atol=1e-12)
         np.testing.assert_allclose(pose.z_axis, UP, atol=1e-12)
         np.testing.assert_allclose(pose.y_axis, [0.0, 1.0, 0.0], atol=1e-12)
+
+
+def test_the_stretch_ahead_of_the_fingers_is_pressed_in_a_zig_zag() -> None:
+    clip = clip_at(math.pi / 2)  # the clip's axis along +y
+    current = level_pose((0.3, 0.05, 0.1), math.pi / 2)
+    params = ClippingParams(
+        approach_height_m=0.015,
+        press_depth_m=0.01,
+        grasp_before_m=0.024,
+        sweep_m=0.004,
+        sweep_passes=4,
+    )
+    steps = clipping_poses(clip, current, params)
+    names = ["approach", "insert", "press 1", "press 2", "press 3", "press 4", "centre"]
+    assert [s.name for s in steps] == names
+    at = {s.name: s.pose.position_m for s in steps}
+    # 24 mm of cable before the clip point along x_E (+y), then down to the clip's height.
+    np.testing.assert_allclose(at["approach"], [0.3, 0.076, 0.065], atol=1e-12)
+    np.testing.assert_allclose(at["insert"], [0.3, 0.076, 0.05], atol=1e-12)
+    # Across the axis: y_E = z × x_E = −x here; first against it, then along it, 2.5 mm
+    # lower each leg, and back on the axis 10 mm below the clip's height.
+    np.testing.assert_allclose(at["press 1"], [0.304, 0.076, 0.0475], atol=1e-12)
+    np.testing.assert_allclose(at["press 2"], [0.296, 0.076, 0.045], atol=1e-12)
+    np.testing.assert_allclose(at["press 4"], [0.296, 0.076, 0.04], atol=1e-12)
+    np.testing.assert_allclose(at["centre"], [0.3, 0.076, 0.04], atol=1e-12)
+    # Held firmly on the way there, only at D once pressing into the clip.
+    assert [s.loose for s in steps] == [False, False, True, True, True, True, True]
+    for step in steps:
+        np.testing.assert_allclose(step.pose.x_axis, [0.0, 1.0, 0.0], atol=1e-12)
 
 
 def test_heading_flipped_to_keep_y_on_the_same_side() -> None:
@@ -64,15 +97,14 @@ def test_any_heading_keeps_the_side(heading_deg: float, yaw_deg: float) -> None:
 def test_lift_first_when_below_the_approach_height() -> None:
     clip = clip_at(0.0)
     current = level_pose((0.25, 0.12, 0.06), 0.0)
-    steps = clipping_poses(
-        clip, current, ClippingParams(approach_height_m=0.03, press_depth_m=0.002)
-    )
+    params = ClippingParams(approach_height_m=0.03, press_depth_m=0.002, sweep_passes=0)
+    steps = clipping_poses(clip, current, params)
     assert [s.name for s in steps] == ["lift", "approach", "insert"]
     lift = steps[0].pose
     np.testing.assert_allclose(lift.position_m, [0.25, 0.12, 0.08])
     assert lift.isclose(TcpPose(lift.position_m, current.quat_wxyz))
-    np.testing.assert_allclose(steps[2].pose.position_m, [0.3, 0.1, 0.048])
-    no_lift = clipping_poses(clip, current, ClippingParams(lift_first=False))
+    np.testing.assert_allclose(steps[2].pose.position_m, [0.276, 0.1, 0.048])
+    no_lift = clipping_poses(clip, current, ClippingParams(lift_first=False, sweep_passes=0))
     assert [s.name for s in no_lift] == ["approach", "insert"]
 
 
@@ -81,3 +113,9 @@ def test_params_are_checked() -> None:
         ClippingParams(approach_height_m=0.0)
     with pytest.raises(ValueError, match="press_depth_m"):
         ClippingParams(press_depth_m=-0.001)
+    with pytest.raises(ValueError, match="grasp_before_m"):
+        ClippingParams(grasp_before_m=math.nan)
+    with pytest.raises(ValueError, match="sweep_m"):
+        ClippingParams(sweep_m=-0.001)
+    with pytest.raises(ValueError, match="sweep_passes"):
+        ClippingParams(sweep_passes=-1)

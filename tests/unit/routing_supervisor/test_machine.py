@@ -32,6 +32,8 @@ def test_the_figure_6_loop_is_a_path_of_the_machine() -> None:
         S.PLANNING,
         S.MOVING,
         S.SENSING,
+        S.ALIGNING,
+        S.FINAL_SLIDE,
         S.GRASPING,
         S.CLIPPING,
         S.REOPENING,
@@ -48,4 +50,6 @@ def test_running_states_may_hold_or_abort_and_final_states_only_restart() -> Non
             assert allowed(state, S.ABORTED)
             assert state is S.HOLDING or allowed(state, S.HOLDING)
     assert not allowed(S.MOVING, S.CLIPPING)  # clipping only after grasping
+    assert not allowed(S.MOVING, S.GRASPING)  # grasping only after sensing the cable
+    assert not allowed(S.FINAL_SLIDE, S.PLANNING)  # no field once the final slide began
     assert not allowed(S.IDLE, S.MOVING)
