@@ -7,7 +7,9 @@ Configuration III: Γ_min 5, 6.25, 7.5, 8.75, 10 cm twice each (the paper's five
 Plus the baseline (ref. [3], `local-only`) once on each configuration.
 Every run is a whole route through the real services (`route_once`). The results table
 (success, collisions, stuck, maximum bending strain, per run and summed) is printed and
-written as Markdown and CSV, with one picture of the executed paths per configuration.
+written as Markdown and CSV, with one picture of the executed paths per configuration. A
+run succeeds when the supervisor ends it routed and the simulated truth has every
+intermediate clip holding the hose at the end (column `held`).
 """
 
 from __future__ import annotations
@@ -20,9 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from services.commands.route import route_once
+from services.commands.route import held_clips, route_once
 from shared.errors import BusError
-from shared.messages import RouteSummary
+from shared.messages import RouteSummary, SimTruth
 from shared.scene import Scene, load_scene, parse_scene
 
 
@@ -65,18 +67,22 @@ def _scene(base: Scene, field: dict[str, Any]) -> Scene:
     return parse_scene(data, "experiment")
 
 
-def _row(run: Run, summary: RouteSummary | None, error: str = "") -> dict[str, Any]:
+Result = tuple[Run, RouteSummary | None, tuple[int, ...] | None]
+
+
+def _row(run: Run, summary: RouteSummary | None, held: tuple[int, ...] | None) -> dict[str, Any]:
     if summary is None:
         return {
             "config": run.config,
             "run": run.label,
             "strategy": run.strategy,
             "outcome": "error",
-            "reason": error,
+            "reason": "failed to run",
             "success": 0,
             "collisions": 0,
             "stuck": 0,
             "clips": "",
+            "held": "",
             "max_bending_strain": "",
             "steps": 0,
         }
@@ -86,10 +92,11 @@ def _row(run: Run, summary: RouteSummary | None, error: str = "") -> dict[str, A
         "strategy": run.strategy,
         "outcome": summary.outcome,
         "reason": summary.reason,
-        "success": int(summary.outcome == "routed"),
+        "success": int(summary.outcome == "routed" and held == summary.clips_inserted),
         "collisions": summary.collisions,
         "stuck": int(summary.reason.startswith("planner stuck")),
         "clips": " ".join(map(str, summary.clips_inserted)),
+        "held": "?" if held is None else " ".join(map(str, held)),
         "max_bending_strain": round(summary.max_bending_strain, 4),
         "steps": summary.steps,
     }
@@ -97,19 +104,19 @@ def _row(run: Run, summary: RouteSummary | None, error: str = "") -> dict[str, A
 
 def _markdown(rows: list[dict[str, Any]]) -> str:
     lines = [
-        "| config | run | strategy | outcome | clips | collisions | stuck | max strain |",
-        "|---|---|---|---|---|---|---|---|",
+        "| config | run | strategy | outcome | clips | held | collisions | stuck | max strain |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         outcome = r["outcome"] + (f" ({r['reason']})" if r["reason"] else "")
         lines.append(
             f"| {r['config']} | {r['run']} | {r['strategy']} | {outcome} | "
-            f"{r['clips']} | {r['collisions']} | {r['stuck']} | "
+            f"{r['clips']} | {r['held']} | {r['collisions']} | {r['stuck']} | "
             f"{r['max_bending_strain']} |"
         )
     lines += [
         "",
-        "| config | strategy | routed | collisions | stuck | runs |",
+        "| config | strategy | succeeded | collisions | stuck | runs |",
         "|---|---|---|---|---|---|",
     ]
     for config in ("I", "II", "III"):
@@ -126,17 +133,19 @@ def _markdown(rows: list[dict[str, Any]]) -> str:
 
 async def _run_all(
     runs: list[Run], scenes: dict[str, Scene], out: Path, timeout_s: float
-) -> list[tuple[Run, RouteSummary | None]]:
-    results: list[tuple[Run, RouteSummary | None]] = []
+) -> list[Result]:
+    results: list[Result] = []
     for k, run in enumerate(runs):
         print(
             f"[{k + 1:2d}/{len(runs)}] configuration {run.config}: {run.label} ...",
             file=sys.stderr,
             flush=True,
         )
+        scene = _scene(scenes[run.config], run.field)
+        truth: SimTruth | None
         try:
-            summary, _ = await route_once(
-                _scene(scenes[run.config], run.field),
+            summary, truth = await route_once(
+                scene,
                 run.strategy,
                 timeout_s=timeout_s,
                 cell=f"exp{k}",
@@ -144,20 +153,23 @@ async def _run_all(
             )
         except (BusError, TimeoutError) as exc:
             print(f"        failed to run: {exc}", file=sys.stderr)
-            results.append((run, None))
+            results.append((run, None, None))
             continue
-        print(f"        {summary.outcome} {summary.reason}", file=sys.stderr, flush=True)
-        results.append((run, summary))
+        held = held_clips(scene, truth)
+        print(
+            f"        {summary.outcome} {summary.reason} (holding: {held})",
+            file=sys.stderr,
+            flush=True,
+        )
+        results.append((run, summary, held))
     return results
 
 
-def _pictures(
-    results: list[tuple[Run, RouteSummary | None]], scenes: dict[str, Scene], out: Path
-) -> None:
+def _pictures(results: list[Result], scenes: dict[str, Scene], out: Path) -> None:
     from services.commands.route_plot import plot_routes
 
     for config, scene in scenes.items():
-        done = [(r.label, s) for r, s in results if r.config == config and s is not None]
+        done = [(r.label, s) for r, s, _ in results if r.config == config and s is not None]
         if done:
             plot_routes(scene, done, str(out / f"config-{config}.png"))
 
@@ -171,7 +183,7 @@ def _run(args: argparse.Namespace) -> int:
     }
     runs = [r for r in sweep(args.repeats) if not args.only or r.config in args.only.split(",")]
     results = asyncio.run(_run_all(runs, scenes, out, args.timeout_s))
-    rows = [_row(r, s) for r, s in results]
+    rows = [_row(r, s, held) for r, s, held in results]
     table = _markdown(rows)
     print(table)
     (out / "experiments.md").write_text(table)

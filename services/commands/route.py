@@ -3,7 +3,10 @@
 Starts the whole graph locally (router, sim_cell, gateways, estimator, planner,
 supervisor, recorder) on a free port, sends a RouteStart, waits for the RouteSummary,
 prints it, saves a picture of the executed TCP path over the scene (from above and from
-the side, like the bottom row of the paper's Figure 9) and exits 0 only when routed.
+the side, like the bottom row of the paper's Figure 9) and exits 0 only when routed and the
+simulated cell's truth agrees that every intermediate clip holds the hose (the supervisor
+checks by touch that the cable is still beside a clip it has filled, which a clip that
+missed the cable does not fail).
 """
 
 from __future__ import annotations
@@ -51,6 +54,13 @@ OVERRIDES: dict[str, tuple[str, str, type]] = {
     "max_steps": ("motion", "max_steps", int),
     "links": ("shape", "n_links", int),
 }
+
+
+def held_clips(scene: Scene, truth: SimTruth | None) -> tuple[int, ...] | None:
+    """The intermediate clips (numbered from 1) holding the hose in the simulated truth."""
+    if truth is None:
+        return None
+    return tuple(k + 1 for k in range(1, len(scene.clips) - 1) if truth.captured[k])
 
 
 def add_planner_overrides(parser: argparse.ArgumentParser) -> None:
@@ -269,6 +279,8 @@ def _run(args: argparse.Namespace) -> int:
     print(
         f"clips inserted     {len(summary.clips_inserted)}/{total} {list(summary.clips_inserted)}"
     )
+    held = held_clips(scene, truth)
+    print(f"holding (truth)    {'unknown' if held is None else list(held)}")
     print(f"collisions         {summary.collisions}")
     print(f"max bending strain {summary.max_bending_strain:.4f}")
     print(f"steps              {summary.steps}")
@@ -280,7 +292,7 @@ def _run(args: argparse.Namespace) -> int:
 
     plot_route(scene, summary, truth, picture)
     print(f"picture            {picture}")
-    return 0 if summary.outcome == "routed" else 1
+    return 0 if summary.outcome == "routed" and held == summary.clips_inserted else 1
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
