@@ -24,14 +24,16 @@ def plan(req: PlanRequest) -> tuple[Planned, float]:
     start = time.perf_counter()
     try:
         curve = None if req.shape_nodes_m is None else CableCurve(req.shape_nodes_m)
+        approach = () if req.approach_clip is None else (req.approach_clip,)
         planned = plan_step(
             req.tcp.position_m,
             req.tcp.orientation_wxyz,
             req.lookahead_m,
             curve,
-            obstructions_of(req.scene),
+            obstructions_of(req.scene, approach),
             req.field,
             req.gripper,
+            approached=[o for i, o in enumerate(obstructions_of(req.scene)) if i in approach],
         )
     except ValueError as exc:
         raise RequestError("invalid_request", str(exc)) from None

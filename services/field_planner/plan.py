@@ -78,9 +78,19 @@ class PlanResult:
     field: PotentialField = field(repr=False, compare=False)
 
 
-def obstructions_of(scene: Scene) -> tuple[Obstruction, ...]:
-    """Every clip (top = clip point, radius r_i) and obstacle (top p_k, radius r_k) of a scene."""
-    clips = tuple(Obstruction(np.array(c.position_m), c.radius_m) for c in scene.clips)
+def obstructions_of(scene: Scene, passive_clips: Sequence[int] = ()) -> tuple[Obstruction, ...]:
+    """Every clip (top = clip point, radius r_i) and obstacle (top p_k, radius r_k) of a scene,
+    but the clips listed in `passive_clips` (0-based)."""
+    for i in passive_clips:
+        if not 0 <= i < len(scene.clips):
+            raise ValueError(
+                f"passive clip {i} is not a clip of the scene (0..{len(scene.clips) - 1})"
+            )
+    clips = tuple(
+        Obstruction(np.array(c.position_m), c.radius_m)
+        for i, c in enumerate(scene.clips)
+        if i not in passive_clips
+    )
     obstacles = tuple(Obstruction(np.array(o.top_m), o.radius_m) for o in scene.obstacles)
     return clips + obstacles
 
@@ -94,13 +104,19 @@ def plan_step(
     params: FieldParams,
     gripper: GripperGeometry,
     tcp_arc_m: float | None = None,
+    approached: Sequence[Obstruction] = (),
 ) -> PlanResult:
     """Plan one step of Δχ = lookahead_m from the TCP pose through the field P.
 
     tcp_position_m (3,) m, tcp_orientation_wxyz (4,) (normalised here); curve is S_F or
     None (then O_T = O_L and Q_G = Q_E); tcp_arc_m is the TCP's arc length on S_F
-    (default: the closest point of the curve). Raises ValueError for non-finite input, a
-    zero quaternion, Δχ ≤ 0, or a falloff d_h not larger than an obstruction's r + w/2.
+    (default: the closest point of the curve). `approached` are solids the gripper slides
+    towards to clip the cable into (the next clip): they repel like `obstructions` only
+    while O_T lies outside their repulsive region (horizontally farther than d_h). The
+    grasp point before a clip lies inside that region, short of the clip's body, and the
+    region's ring is a local minimum the planner stops in, short of it (Configuration I
+    with d_h ≥ 7 cm). Raises ValueError for non-finite input, a zero quaternion, Δχ ≤ 0, or
+    a falloff d_h not larger than an obstruction's r + w/2.
     """
     p_e = np.asarray(tcp_position_m, dtype=np.float64)
     q_e = np.asarray(tcp_orientation_wxyz, dtype=np.float64)
@@ -116,6 +132,10 @@ def plan_step(
     target = find_target(
         p_e, x_e, lookahead_m, curve, tcp_arc_m or 0.0, params.w_local, params.w_global
     )
+    o_t_xy = target.target_m[:2]
+    obstructions = [*obstructions] + [
+        a for a in approached if np.linalg.norm(o_t_xy - a.top_m[:2]) > params.falloff_m
+    ]
     half_width = gripper.reach_m
     # The field's cores are 1 mm wider than the clearance the result must keep: the fixed
     # 4 mm steps can graze a core's edge by a fraction of a millimetre.

@@ -33,6 +33,12 @@ class PlanRequest(Message):
     shape_nodes_m: Points3 | None = Field(None, description="S_F's nodes; None = local only")
     field: FieldParams
     gripper: GripperGeometry
+    approach_clip: int | None = Field(
+        None,
+        ge=0,
+        description="the clip (0-based) the gripper slides towards: it repels only while "
+        "O_T lies outside its repulsive region (the grasp point before it lies inside)",
+    )
 
 
 class PlanResult(Message):
