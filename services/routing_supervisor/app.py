@@ -33,6 +33,7 @@ from services.routing_supervisor.lookahead import lookahead
 from services.routing_supervisor.machine import AbortReason, RoutingState, allowed
 from services.routing_supervisor.pose import TcpPose
 from services.routing_supervisor.progress import travelled_along_cable_m
+from services.routing_supervisor.retention import pulled_out
 from services.routing_supervisor.settings import Settings
 from services.routing_supervisor.touch import (
     LocalShape,
@@ -572,14 +573,13 @@ class Supervisor:
         r.compute_s += time.perf_counter() - t0
         r.max_strain = max(r.max_strain, shape.max_bending_strain)
         r.nodes_m = shape.nodes_m
-        for k, clip_index in enumerate(shape.clipped):
-            pull = float(np.linalg.norm(shape.clip_forces_n[k]))
-            limit = r.scene.clips[clip_index].retention_force_n
-            if 0 < clip_index < len(r.scene.clips) - 1 and pull > limit:
-                raise Abort(
-                    AbortReason.CABLE_PULLED_OUT,
-                    f"clip {clip_index + 1} would hold {pull:.2f} N > {limit:.2f} N",
-                )
+        out = pulled_out(r.scene, shape.clipped, shape.clip_forces_n)
+        if out is not None:
+            raise Abort(
+                AbortReason.CABLE_PULLED_OUT,
+                f"clip {out.clip_index + 1} would be pulled up with {out.pull_n:.2f} N > "
+                f"its {out.retention_n:.2f} N",
+            )
         return CableCurve(shape.nodes_m)
 
     async def ask(self, key: str, req: Message, model: type[R], attempts: int = 3) -> R:
@@ -634,9 +634,13 @@ class Supervisor:
         return fitted
 
     async def plan(
-        self, r: Route, tcp: TcpPose, delta_chi_m: float, local: LocalShapeEstimate
+        self,
+        r: Route,
+        tcp: TcpPose,
+        delta_chi_m: float,
+        local: LocalShapeEstimate,
     ) -> list[TcpPose]:
-        """The goal poses of one step on the potential field."""
+        """The goal poses of one step on the potential field towards the next clip."""
         t0 = time.perf_counter()
         req = PlanRequest(
             request_id=r.step,
@@ -647,6 +651,7 @@ class Supervisor:
             shape_nodes_m=r.nodes_m,
             field=r.scene.planner.field,
             gripper=r.scene.planner.gripper,
+            approach_clip=r.next_clip,
         )
         try:
             result = await self.ask(keys.query("plan.request").key(self.cell), req, PlanResult)
@@ -894,6 +899,7 @@ class Supervisor:
                 grasp_before_m=self.s.grasp_before_m,
                 sweep_m=self.s.sweep_m,
                 sweep_passes=self.s.sweep_passes,
+                sweep_bias_m=self.s.sweep_bias_m,
             ),
         )
         loose = False
@@ -901,7 +907,7 @@ class Supervisor:
             if step.loose != loose:
                 loose = step.loose
                 if loose:
-                    await self.gripper(r.opening_d_m, self.s.slide_force_n)
+                    await self.gripper(r.opening_d_m, self.s.press_force_n)
                 else:
                     await self.gripper(0.0, self.s.grasp_force_n)
             await self.move([step.pose], self.s.clipping_speed_m_s, f"clipping: {step.name}")

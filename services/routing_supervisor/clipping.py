@@ -14,9 +14,9 @@ into the clip: the TCP goes through
    along x_E, reaches the clip point after the `grasp_before_m` of cable between them;
 3. `insert`: down to the insertion point, at the clip's height;
 4. `press 1` … `press n` (`sweep_passes` of them), then `centre`, with the fingers eased
-   back to D (`loose`: the cable slips between the pads at the sliding force, below any
-   clip's retention force, so once the clip has taken it the moves on cannot pull it out
-   again; held firmly, they did, in the simulated cell): on down to
+   back to D (`loose`: the cable slips between the pads at a few newtons, below a clip's
+   retention force, so once the clip has taken it the moves on cannot pull it out again;
+   held firmly, they did, in the simulated cell): on down to
    `press_depth_m` below the clip's height in a zig-zag across the clip's axis, ∓`sweep_m`
    to either side in turn, and back to the axis at the bottom. The TCP goes below the
    clip's height because the free stretch leaves the pads pitched up (they hold it between
@@ -24,7 +24,10 @@ into the clip: the TCP goes through
    because where the free stretch lands across the clip is known to a few millimetres only
    (the pads' compliance lets it turn, and it bends back towards where it lay): a channel
    catches a cable pressed down into it and moved across its mouth, as when a person clips
-   a hose. With `sweep_passes` = 0, `insert` goes straight to the bottom.
+   a hose. The zig-zag is centred `sweep_bias_m` off the axis, away from the side the TCP
+   grasped the cable on: the free stretch springs back towards where it lay (by 2 to 8 mm
+   in the simulated cell), and the more so with the fingers eased. With `sweep_passes` = 0,
+   `insert` goes straight to the bottom.
 
 Clipping orientation: x_E along the clip's axis (cos θ_i, sin θ_i, 0), so that the held
 stretch of cable lies in the clip; z_E straight up (the wrist above the fingertips,
@@ -60,14 +63,16 @@ class ClippingParams:
 
     approach_height_m: float = 0.015
     """Height of the approach pose above the clip point."""
-    press_depth_m: float = 0.01
+    press_depth_m: float = 0.02
     """How far below the clip point the insertion pose goes."""
     grasp_before_m: float = 0.024
     """Arc of cable between the fingers' centre and the clip point when inserting."""
     sweep_m: float = 0.008
     """How far across the clip's axis the zig-zag goes to either side."""
-    sweep_passes: int = 8
+    sweep_passes: int = 10
     """Legs of the zig-zag down from the clip's height to the bottom (0: straight down)."""
+    sweep_bias_m: float = 0.004
+    """How far off the axis the zig-zag is centred, against the side the cable lay on."""
     lift_first: bool = True
     """Lift to the approach height before moving over the clip."""
 
@@ -77,6 +82,7 @@ class ClippingParams:
             ("press_depth_m", 0.0, False),
             ("grasp_before_m", 0.0, False),
             ("sweep_m", 0.0, False),
+            ("sweep_bias_m", 0.0, False),
         ):
             value = getattr(self, name)
             if not math.isfinite(value) or value < low or (strict and value == low):
@@ -138,9 +144,11 @@ def clipping_poses(
         return tuple(steps)
     steps.append(at("insert", point))
     across = np.cross(_UP, x_axis)
+    lay = float((current.position_m - point) @ across)  # where the cable was grasped
+    centre = 0.0 if abs(lay) < _SIDE_UNDECIDED else -math.copysign(p.sweep_bias_m, lay)
     for k in range(1, p.sweep_passes + 1):
-        side = -1.0 if k % 2 else 1.0
+        side = centre + (-1.0 if k % 2 else 1.0) * p.sweep_m
         depth = p.press_depth_m * k / p.sweep_passes
-        steps.append(at(f"press {k}", point - depth * _UP + side * p.sweep_m * across, True))
-    steps.append(at("centre", bottom, True))
+        steps.append(at(f"press {k}", point - depth * _UP + side * across, True))
+    steps.append(at("centre", bottom + centre * across, True))
     return tuple(steps)

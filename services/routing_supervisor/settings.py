@@ -45,6 +45,12 @@ class Settings(ServiceSettings):
     closing_start_m: float = Field(0.014, gt=0, description="fast close to here, then step")
     slide_force_n: float = Field(1.5, gt=0, description="finger force limit while sliding")
     grasp_force_n: float = Field(5.0, gt=0, description="finger force limit when grasping")
+    press_force_n: float = Field(
+        2.2,
+        gt=0,
+        description="finger force limit at D while pressing into a clip: the cable slips "
+        "between the pads before it is pulled out of the clip, but does not push them open",
+    )
     grasp_before_m: float = Field(
         0.024,
         gt=0,
@@ -60,7 +66,13 @@ class Settings(ServiceSettings):
     sweep_m: float = Field(
         0.008, ge=0, description="the insertion zig-zags this far across the clip either way"
     )
-    sweep_passes: int = Field(8, ge=0, description="legs of the insertion's zig-zag")
+    sweep_passes: int = Field(10, ge=0, description="legs of the insertion's zig-zag")
+    sweep_bias_m: float = Field(
+        0.004,
+        ge=0,
+        description="centre the zig-zag this far off the clip's axis, away from the side "
+        "the cable was grasped on (it springs back that way)",
+    )
     clear_after_clip_m: float = Field(
         0.05,
         gt=0,
@@ -72,7 +84,7 @@ class Settings(ServiceSettings):
         0.015, gt=0, description="clipping approach height: the hose clears the jaws"
     )
     press_depth_m: float = Field(
-        0.01,
+        0.02,
         ge=0,
         description="insertion goes this far below the clip point (the free stretch "
         "leaves the pads pitched up)",

@@ -119,3 +119,16 @@ def test_params_are_checked() -> None:
         ClippingParams(sweep_m=-0.001)
     with pytest.raises(ValueError, match="sweep_passes"):
         ClippingParams(sweep_passes=-1)
+
+
+def test_the_zig_zag_is_centred_away_from_where_the_cable_lay() -> None:
+    clip = clip_at(0.0)  # axis +x, y_E = +y: "across" is +y
+    params = ClippingParams(grasp_before_m=0.024, sweep_m=0.008, sweep_passes=2, sweep_bias_m=0.004)
+    grasped_left = level_pose((0.27, 0.125, 0.05), 0.0)  # 25 mm to +y of the clip's axis
+    steps = {s.name: s.pose.position_m for s in clipping_poses(clip, grasped_left, params)}
+    np.testing.assert_allclose(steps["press 1"][:2], [0.276, 0.1 - 0.004 - 0.008], atol=1e-12)
+    np.testing.assert_allclose(steps["press 2"][:2], [0.276, 0.1 - 0.004 + 0.008], atol=1e-12)
+    np.testing.assert_allclose(steps["centre"][:2], [0.276, 0.096], atol=1e-12)
+    grasped_right = level_pose((0.27, 0.075, 0.05), 0.0)
+    centre = {s.name: s.pose for s in clipping_poses(clip, grasped_right, params)}["centre"]
+    np.testing.assert_allclose(centre.position_m[:2], [0.276, 0.104], atol=1e-12)
