@@ -16,11 +16,11 @@ cable:
 clips:
   - position_m: [0.25, 0.00, 0.10]
     heading_rad: 0.3
-    arc_to_next_m: 0.17
+    arc_to_next_m: 0.175
     radius_m: 0.015
   - position_m: [0.4134, 0.0458, 0.10]
     heading_rad: 0.329
-    arc_to_next_m: 0.19
+    arc_to_next_m: 0.185
     radius_m: 0.015
   - position_m: [0.5912, 0.0542, 0.10]
     heading_rad: -0.295

@@ -58,8 +58,9 @@ TAXEL_SIGMA_M = 0.002
 """Standard deviation of the Gaussian each pad contact is spread with."""
 CAPTURE_TOLERANCE_M = 0.004
 # A clip takes the stretch of hose lying in its channel, wherever along the hose that is;
-# the model of which vertices it then holds stays right within this much of arc of s_i.
-CAPTURE_ARC_WINDOW_M = 0.006
+# the model of which vertices it then holds (those around s_i, pulled along the clip's axis
+# onto the stretch taken) stays right within about an edge (9 mm) of arc of s_i.
+CAPTURE_ARC_WINDOW_M = 0.01
 _CAPTURE_ARC_STEP_M = 0.0005
 CAPTURE_MAX_ANGLE_RAD = math.radians(30.0)
 CAPTURE_RAMP_S = 0.05
@@ -755,7 +756,7 @@ class SimWorld:
     def try_capture(self, clip_index: int) -> bool:
         """Capture the hose in intermediate clip ``clip_index`` (0-based) if it is in the clip.
 
-        Captures when a point of the hose within ±6 mm of arc of the clip's s_i lies within
+        Captures when a point of the hose within ±10 mm of arc of the clip's s_i lies within
         4 mm of the clip point and the hose there runs within 30° of the clip axis (a clip
         takes whatever stretch lies in its channel; ΔS is known to a few mm only). The held
         vertices are then pulled onto the clip's straight stretch, centred on that point,

@@ -3,16 +3,17 @@
 Pure code only (the shape estimator and the field planner, no bus, no simulation):
 - `baseline_gap_m`: the local-only baseline (ref. [3]) follows the cable by touch, so its
   TCP path is the cable's rest shape S_F from where it grasps (`START_ARC_M` past clip 1)
-  to where it would clip (`INSERT_OFFSET_M` past the next clip's arc length); the smallest
-  finger-to-solid gap along it (negative: a finger inside a clip or an obstacle);
+  to where it grasps to clip (`GRASP_BEFORE_M` before the next clip's arc length); the
+  smallest finger-to-solid gap along it (negative: a finger inside a clip or an obstacle);
 - `field_walk`: the field strategy's steps as the routing supervisor takes them, with the
   cable aligned between the fingers (α = q = γ = 0): Δχ from equation (2) capped by the arc
   left, S_F with the gripper holding the cable, one `plan_step`, the TCP moved to the end of
   the planned path (then realigned to the cable's height and direction there, as touch
-  does) and ΔS grown by its chord, until ΔS reaches the clip or the planner is
+  does) and ΔS grown by its chord, until the grasp point is within the final slide
+  (`FINAL_SLIDE_M`, which the supervisor slides without the field) or the planner is
   stuck far from O_T (the supervisor's "near enough" rule otherwise moves on).
-The numbers mirror the routing supervisor's defaults (`START_ARC_M`, `INSERT_OFFSET_M`,
-`REACHED_M`, `NEAR_FRACTION`).
+The numbers mirror the routing supervisor's defaults (`START_ARC_M`, `GRASP_BEFORE_M`,
+`FINAL_SLIDE_M`, `NEAR_FRACTION`).
 """
 
 from __future__ import annotations
@@ -30,8 +31,8 @@ from shared.params import FieldParams
 from shared.scene import Scene
 
 START_ARC_M = 0.06
-INSERT_OFFSET_M = 0.02
-REACHED_M = 0.004
+GRASP_BEFORE_M = 0.024
+FINAL_SLIDE_M = 0.02
 NEAR_FRACTION = 0.3
 
 
@@ -45,7 +46,7 @@ def baseline_path_m(scene: Scene, clipped: list[int], last: int) -> F64Array:
     curve = rest_curve(scene, clipped)
     a0 = curve.closest_arc(np.asarray(scene.clips[last].position_m))
     arc = scene.clips[last].arc_to_next_m or 0.0
-    arcs = np.linspace(a0 + START_ARC_M, a0 + arc + INSERT_OFFSET_M, 200)
+    arcs = np.linspace(a0 + START_ARC_M, a0 + arc - GRASP_BEFORE_M, 200)
     return np.asarray(curve.point(arcs), dtype=np.float64)
 
 
@@ -99,7 +100,7 @@ def field_walk(scene: Scene, field: FieldParams, max_steps: int = 30) -> Walk:
     p = np.asarray(curve.point(a0 + START_ARC_M), dtype=np.float64)
     q = _pose(p, curve.tangent(a0 + START_ARC_M))
     sbar = START_ARC_M
-    target = (scene.clips[0].arc_to_next_m or 0.0) + INSERT_OFFSET_M
+    target = (scene.clips[0].arc_to_next_m or 0.0) - GRASP_BEFORE_M
     la = scene.planner.lookahead
     obs = obstructions_of(scene)
     tcp = [p]
@@ -107,7 +108,7 @@ def field_walk(scene: Scene, field: FieldParams, max_steps: int = 30) -> Walk:
     clearance = np.inf
     for _ in range(max_steps):
         remaining = target - sbar
-        if remaining <= REACHED_M:
+        if remaining <= FINAL_SLIDE_M:
             return Walk("clip", np.array(tcp), clearance, tuple(results))
         w_c = la.w_c_near_m if remaining < la.near_clip_m else la.w_c_m
         delta_chi = max(min(la.max_m, remaining, w_c * 1e9), la.min_m)  # aligned: Δχ capped
