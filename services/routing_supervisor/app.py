@@ -911,20 +911,40 @@ class Supervisor:
                 else:
                     await self.gripper(0.0, self.s.grasp_force_n)
             await self.move([step.pose], self.s.clipping_speed_m_s, f"clipping: {step.name}")
+        await self._reopen(r, clip_index, x_axis)
+
+    async def _reopen(self, r: Route, clip_index: int, x_axis: F64Array) -> None:
+        """Let go of the cable just pressed into `clip_index`, close on it again past the
+        clip (x_axis: the clipping heading) and feel that it is there."""
+        clip = r.scene.clips[clip_index]
         self.goto(S.REOPENING)
-        # Let go wide and lift clear, so nothing pulls on the clip just filled; then slide
-        # on above the cable, come down on it and close to D again.
-        await self.gripper(self.s.approach_opening_m, self.s.slide_force_n)
+        # Let go as wide as the gripper opens and lift clear, so nothing pulls on the clip
+        # just filled and the pads clear its jaws; then on above the cable, down on it and
+        # close to D again.
+        await self.gripper(r.scene.planner.gripper.max_opening_m, self.s.slide_force_n)
         state = await self.fresh(self.robot, "robot state")
         tcp = _pose(state)
-        # Over the clip (the open fingers straddle its jaws) to past it.
+        # Over the clip (the open fingers straddle its jaws) to past it, where the cable
+        # runs on: along the clip's axis for the baseline; for the field, where S_F, now
+        # estimated with the clip holding the cable, puts it (the cable leaving the last
+        # clip before clip N bows out of that axis by a centimetre within 5 cm).
         clip_point = np.asarray(clip.position_m)
         over = clip_point[2] + _OVER_CLIP_M
         lift = TcpPose(np.array([*tcp.position_m[:2], over]), tcp.quat_wxyz)
-        on = clip_point + self.s.clear_after_clip_m * x_axis
-        above = TcpPose(np.array([*on[:2], over]), tcp.quat_wxyz)
-        down = TcpPose(on, tcp.quat_wxyz)
-        await self.move([lift, above, down], self.s.clipping_speed_m_s, "clear of the clip")
+        regrasp = TcpPose(clip_point + self.s.clear_after_clip_m * x_axis, tcp.quat_wxyz)
+        if r.start.strategy == "field":
+            r.nodes_m = None  # held differently now: a warm start found a buckled shape
+            r.clipped.append(clip_index)
+            try:
+                curve = await self.estimate(r, None)
+            finally:
+                r.clipped.remove(clip_index)
+            arc = curve.closest_arc(clip_point) + self.s.clear_after_clip_m
+            heading = _horizontal(curve.tangent(arc))
+            heading = heading if float(heading @ x_axis) >= 0.0 else -heading
+            regrasp = TcpPose.from_axes(curve.point(arc), heading, _UP)
+        above = TcpPose(np.array([*regrasp.position_m[:2], over]), regrasp.quat_wxyz)
+        await self.move([lift, above, regrasp], self.s.clipping_speed_m_s, "clear of the clip")
         await self.gripper(r.opening_d_m, self.s.slide_force_n)
         r.expected_contact = None
         # The clip holds the cable only if it is still where it was pressed in: feel for it
@@ -945,9 +965,6 @@ class Supervisor:
         r.clipped.append(clip_index)
         r.next_clip += 1
         r.sbar_m = self.s.clear_after_clip_m
-        # The cable is held differently now: the last shape is no start for the next (a warm
-        # start from it found a buckled rest shape pulling 57 N on the new clip).
-        r.nodes_m = None
 
     async def serve(self) -> None:
         """Run routes as they are asked for, one at a time."""

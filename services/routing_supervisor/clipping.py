@@ -26,8 +26,9 @@ into the clip: the TCP goes through
    catches a cable pressed down into it and moved across its mouth, as when a person clips
    a hose. The zig-zag is centred `sweep_bias_m` off the axis, away from the side the TCP
    grasped the cable on: the free stretch springs back towards where it lay (by 2 to 8 mm
-   in the simulated cell), and the more so with the fingers eased. With `sweep_passes` = 0,
-   `insert` goes straight to the bottom.
+   in the simulated cell), and the more so with the fingers eased. `centre` is back on the
+   axis, so that the fingers, opened, lift clear of the jaws either side. With
+   `sweep_passes` = 0, `insert` goes straight to the bottom.
 
 Clipping orientation: x_E along the clip's axis (cos θ_i, sin θ_i, 0), so that the held
 stretch of cable lies in the clip; z_E straight up (the wrist above the fingertips,
@@ -65,7 +66,7 @@ class ClippingParams:
     """Height of the approach pose above the clip point."""
     press_depth_m: float = 0.02
     """How far below the clip point the insertion pose goes."""
-    grasp_before_m: float = 0.024
+    grasp_before_m: float = 0.026
     """Arc of cable between the fingers' centre and the clip point when inserting."""
     sweep_m: float = 0.008
     """How far across the clip's axis the zig-zag goes to either side."""
@@ -150,5 +151,5 @@ def clipping_poses(
         side = centre + (-1.0 if k % 2 else 1.0) * p.sweep_m
         depth = p.press_depth_m * k / p.sweep_passes
         steps.append(at(f"press {k}", point - depth * _UP + side * across, True))
-    steps.append(at("centre", bottom + centre * across, True))
+    steps.append(at("centre", bottom, True))  # on the axis: the open fingers clear the jaws
     return tuple(steps)

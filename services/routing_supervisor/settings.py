@@ -52,7 +52,7 @@ class Settings(ServiceSettings):
         "between the pads before it is pulled out of the clip, but does not push them open",
     )
     grasp_before_m: float = Field(
-        0.024,
+        0.026,
         gt=0,
         description="grasp this far (arc) before the clip and lay the stretch ahead of the "
         "fingers into it (the pads' front edge then clears the clip's jaws)",

@@ -103,7 +103,7 @@ def test_lift_first_when_below_the_approach_height() -> None:
     lift = steps[0].pose
     np.testing.assert_allclose(lift.position_m, [0.25, 0.12, 0.08])
     assert lift.isclose(TcpPose(lift.position_m, current.quat_wxyz))
-    np.testing.assert_allclose(steps[2].pose.position_m, [0.276, 0.1, 0.048])
+    np.testing.assert_allclose(steps[2].pose.position_m, [0.274, 0.1, 0.048])
     no_lift = clipping_poses(clip, current, ClippingParams(lift_first=False, sweep_passes=0))
     assert [s.name for s in no_lift] == ["approach", "insert"]
 
@@ -128,7 +128,7 @@ def test_the_zig_zag_is_centred_away_from_where_the_cable_lay() -> None:
     steps = {s.name: s.pose.position_m for s in clipping_poses(clip, grasped_left, params)}
     np.testing.assert_allclose(steps["press 1"][:2], [0.276, 0.1 - 0.004 - 0.008], atol=1e-12)
     np.testing.assert_allclose(steps["press 2"][:2], [0.276, 0.1 - 0.004 + 0.008], atol=1e-12)
-    np.testing.assert_allclose(steps["centre"][:2], [0.276, 0.096], atol=1e-12)
+    np.testing.assert_allclose(steps["centre"][:2], [0.276, 0.1], atol=1e-12)  # on the axis
     grasped_right = level_pose((0.27, 0.075, 0.05), 0.0)
-    centre = {s.name: s.pose for s in clipping_poses(clip, grasped_right, params)}["centre"]
-    np.testing.assert_allclose(centre.position_m[:2], [0.276, 0.104], atol=1e-12)
+    first = {s.name: s.pose for s in clipping_poses(clip, grasped_right, params)}["press 1"]
+    np.testing.assert_allclose(first.position_m[:2], [0.276, 0.1 + 0.004 - 0.008], atol=1e-12)
