@@ -802,6 +802,15 @@ class Supervisor:
                 f"pad forces {local.pad_force_n[0]:.2f}, {local.pad_force_n[1]:.2f} N",
             )
 
+    def _grasp_before_m(self, r: Route) -> float:
+        """Arc from the grasp point to the next clip: the fingers' front edge stays
+        `grasp_clearance_m` outside the clip's enclosing cylinder, whatever way the clip
+        turns (24 mm, 5 mm from the jaws along the axis, was less than ΔS's error: a pad
+        touched a clip turned 19° to the cable)."""
+        g = r.scene.planner.gripper
+        half = 0.5 * max(g.finger_width_m, g.pad_length_m)
+        return r.scene.clips[r.next_clip].radius_m + half + self.s.grasp_clearance_m
+
     async def _align(
         self, r: Route, tcp: TcpPose, local: LocalShape, touch: TouchParams
     ) -> tuple[TcpPose, LocalShape]:
@@ -837,8 +846,8 @@ class Supervisor:
         local = await asyncio.to_thread(estimate_local_shape, frame.forces_n, r.opening_d_m, touch)
         self._check_touch(local)
         clip = scene.clips[r.next_clip - 1]
-        # The grasp point: grasp_before_m of arc before the next clip.
-        remaining = (clip.arc_to_next_m or 0.0) - self.s.grasp_before_m - r.sbar_m
+        # The grasp point, before the next clip.
+        remaining = (clip.arc_to_next_m or 0.0) - self._grasp_before_m(r) - r.sbar_m
         state = await self.fresh(self.robot, "robot state")
         tcp = _pose(state)
         if not aligned(local):
@@ -896,7 +905,7 @@ class Supervisor:
             ClippingParams(
                 approach_height_m=self.s.approach_height_m,
                 press_depth_m=self.s.press_depth_m,
-                grasp_before_m=self.s.grasp_before_m,
+                grasp_before_m=self._grasp_before_m(r),
                 sweep_m=self.s.sweep_m,
                 sweep_passes=self.s.sweep_passes,
                 sweep_bias_m=self.s.sweep_bias_m,

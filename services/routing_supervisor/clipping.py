@@ -66,7 +66,7 @@ class ClippingParams:
     """Height of the approach pose above the clip point."""
     press_depth_m: float = 0.02
     """How far below the clip point the insertion pose goes."""
-    grasp_before_m: float = 0.026
+    grasp_before_m: float = 0.03
     """Arc of cable between the fingers' centre and the clip point when inserting."""
     sweep_m: float = 0.008
     """How far across the clip's axis the zig-zag goes to either side."""

@@ -51,11 +51,11 @@ class Settings(ServiceSettings):
         description="finger force limit at D while pressing into a clip: the cable slips "
         "between the pads before it is pulled out of the clip, but does not push them open",
     )
-    grasp_before_m: float = Field(
-        0.026,
-        gt=0,
-        description="grasp this far (arc) before the clip and lay the stretch ahead of the "
-        "fingers into it (the pads' front edge then clears the clip's jaws)",
+    grasp_clearance_m: float = Field(
+        0.005,
+        ge=0,
+        description="grasp where the fingers' front edge stays this far outside the next "
+        "clip's enclosing cylinder (r_i): r_i + half a finger + this of arc before the clip",
     )
     final_slide_m: float = Field(
         0.02,

@@ -31,7 +31,7 @@ from shared.params import FieldParams
 from shared.scene import Scene
 
 START_ARC_M = 0.06
-GRASP_BEFORE_M = 0.026
+GRASP_BEFORE_M = 0.03  # r_i + half a finger + 5 mm for the scenes' 1.5 cm clips
 FINAL_SLIDE_M = 0.02
 NEAR_FRACTION = 0.3
 

@@ -1,10 +1,10 @@
 """The experiment scenes show what the paper's configurations show, checked offline.
 
-(a) In every configuration the baseline, following the cable by touch to where it grasps
-it for the clip (26 mm of arc before it), leaves a finger no room beside the clip's
-enclosing cylinder: within 1 mm of it offline, on the rest shape (inside it by 3.6 mm in
-II). In the simulated cell that finger touched the clip's jaw in all three: the
-baseline's ΔS, a few mm long, carries it further, and it follows the cable's sag down.
+(a) In every configuration the clip lies close to the cable: the baseline, following the
+cable by touch to where it grasps it for the clip (30 mm of arc before it), leaves a finger
+less than 5 mm from the clip's enclosing cylinder (3.8, −0.7 and 3.8 mm offline, on the
+rest shape), less than ΔS's error and the cable's sag, which put a finger on the clip's
+jaw in the simulated cell in some runs (see the README's experiments).
 (b) In Configuration III the obstacles' repulsive regions close the way unreshaped (and
 with Γ_min = 2·d_h): the planner is stuck in front of them; reshaped with the paper's
 Γ_min of 5 to 8.75 cm it passes between them with the fingers clear.
@@ -32,8 +32,8 @@ def _scene(n: int) -> Scene:
 
 
 @pytest.mark.parametrize("n", [1, 2, 3])
-def test_the_baseline_leaves_a_finger_no_room_beside_a_solid(n: int) -> None:
-    assert baseline_gap_m(_scene(n)) < 0.001
+def test_the_baseline_leaves_a_finger_within_5_mm_of_a_solid(n: int) -> None:
+    assert baseline_gap_m(_scene(n)) < 0.005
 
 
 def _first_step(scene: Scene, **field: object) -> tuple[PlanOutcome, float, float]:

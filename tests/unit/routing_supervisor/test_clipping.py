@@ -103,7 +103,7 @@ def test_lift_first_when_below_the_approach_height() -> None:
     lift = steps[0].pose
     np.testing.assert_allclose(lift.position_m, [0.25, 0.12, 0.08])
     assert lift.isclose(TcpPose(lift.position_m, current.quat_wxyz))
-    np.testing.assert_allclose(steps[2].pose.position_m, [0.274, 0.1, 0.048])
+    np.testing.assert_allclose(steps[2].pose.position_m, [0.27, 0.1, 0.048])
     no_lift = clipping_poses(clip, current, ClippingParams(lift_first=False, sweep_passes=0))
     assert [s.name for s in no_lift] == ["approach", "insert"]
 
