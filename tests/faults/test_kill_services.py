@@ -115,6 +115,7 @@ class KillProbe:
     _long_motion: asyncio.Event = field(default_factory=asyncio.Event)
     _armed_ns: int = 0
     _presence: Presence | None = None
+    _sim: Subscription[SimRobotState] | None = None
     _tasks: list[asyncio.Task[None]] = field(default_factory=list)
 
     async def arm(self, launcher: Launcher, bus: ZenohBus) -> None:
@@ -135,6 +136,7 @@ class KillProbe:
             keys.health(self.victim).key(cell), Empty(), Health, timeout_s=10
         )
         self.pid = health.pid
+        self._sim = sim
         self._tasks += [
             asyncio.create_task(self._watch_robot(sim)),
             asyncio.create_task(self._watch_motions(motions)),
@@ -172,17 +174,19 @@ class KillProbe:
 
     async def _watch_robot(self, sim: Subscription[SimRobotState]) -> None:
         while True:
-            state = await sim.recv()
-            self.robot_stamps.append(state.stamp_ns)
-            if state.moving and self.killed_ns is None and state.stamp_ns > self._armed_ns:
-                self._moving.set()  # moving on the slide, not on an earlier motion
-            elif (
-                not state.moving
-                and self.killed_ns is not None
-                and self.stopped_ns is None
-                and state.stamp_ns > self.killed_ns
-            ):
-                self.stopped_ns = state.stamp_ns
+            self._see_robot(await sim.recv())
+
+    def _see_robot(self, state: SimRobotState) -> None:
+        self.robot_stamps.append(state.stamp_ns)
+        if state.moving and self.killed_ns is None and state.stamp_ns > self._armed_ns:
+            self._moving.set()  # moving on the slide, not on an earlier motion
+        elif (
+            not state.moving
+            and self.killed_ns is not None
+            and self.stopped_ns is None
+            and state.stamp_ns > self.killed_ns
+        ):
+            self.stopped_ns = state.stamp_ns
 
     async def _watch_motions(self, motions: Subscription[MotionRequest]) -> None:
         while True:
@@ -215,7 +219,11 @@ class KillProbe:
         self.back_ns = time.time_ns()
 
     def close(self) -> None:
-        """Stop the watchers."""
+        """Take the robot states already received (`route_once` can return on the robot
+        gateway's "still" before this probe's watcher has run on the simulated robot's, in
+        its queue: the stop was then missed on a loaded machine), then stop the watchers."""
+        while self._sim is not None and (state := self._sim.try_recv()) is not None:
+            self._see_robot(state)
         for task in self._tasks:
             task.cancel()
 
