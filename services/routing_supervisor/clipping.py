@@ -38,9 +38,10 @@ the fingers do not swap sides and the cable is not twisted; with a level TCP sli
 forwards, that is also the heading closest to the current x_E. If the current y_E is
 vertical (no side to keep), the heading closest to the current x_E is used.
 
-The skill's lengths fit the clip's body, not the enclosing cylinder of radius r_i that the
-field keeps the fingers away from: the pads' front edge stops `grasp_before_m` − half a
-pad length before p_i, which must clear the clip's jaws along its axis.
+The supervisor sets `grasp_before_m` so that the fingers' front edge, half a finger ahead of
+the TCP, stays a few millimetres outside the clip's enclosing cylinder of radius r_i,
+whichever way the clip turns (30 mm for the scenes' 1.5 cm clips); ΔS's error of a few
+millimetres then cannot put a finger on the clip.
 """
 
 from __future__ import annotations
