@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 
 from services.field_planner.plan import PlanResult as Planned
-from services.field_planner.plan import obstructions_of, plan_step
+from services.field_planner.plan import approach_split, plan_step
 from services.field_planner.settings import Settings
 from shared.curve import CableCurve
 from shared.errors import RequestError
@@ -24,16 +24,16 @@ def plan(req: PlanRequest) -> tuple[Planned, float]:
     start = time.perf_counter()
     try:
         curve = None if req.shape_nodes_m is None else CableCurve(req.shape_nodes_m)
-        approach = () if req.approach_clip is None else (req.approach_clip,)
+        others, approached = approach_split(req.scene, req.approach_clip)
         planned = plan_step(
             req.tcp.position_m,
             req.tcp.orientation_wxyz,
             req.lookahead_m,
             curve,
-            obstructions_of(req.scene, approach),
+            others,
             req.field,
             req.gripper,
-            approached=[o for i, o in enumerate(obstructions_of(req.scene)) if i in approach],
+            approached=approached,
         )
     except ValueError as exc:
         raise RequestError("invalid_request", str(exc)) from None

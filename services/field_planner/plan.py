@@ -37,9 +37,16 @@ from services.field_planner.target import find_target
 from shared.arrays import F64Array
 from shared.curve import CableCurve
 from shared.params import FieldParams, GripperGeometry
-from shared.scene import Scene
+from shared.scene import Clip, Scene
 
-__all__ = ["Obstruction", "PlanOutcome", "PlanResult", "obstructions_of", "plan_step"]
+__all__ = [
+    "Obstruction",
+    "PlanOutcome",
+    "PlanResult",
+    "approach_split",
+    "obstructions_of",
+    "plan_step",
+]
 
 
 _CORE_MARGIN_M = 0.001
@@ -86,13 +93,24 @@ def obstructions_of(scene: Scene, passive_clips: Sequence[int] = ()) -> tuple[Ob
             raise ValueError(
                 f"passive clip {i} is not a clip of the scene (0..{len(scene.clips) - 1})"
             )
-    clips = tuple(
-        Obstruction(np.array(c.position_m), c.radius_m)
-        for i, c in enumerate(scene.clips)
-        if i not in passive_clips
-    )
+    clips = tuple(_of_clip(c) for i, c in enumerate(scene.clips) if i not in passive_clips)
     obstacles = tuple(Obstruction(np.array(o.top_m), o.radius_m) for o in scene.obstacles)
     return clips + obstacles
+
+
+def approach_split(
+    scene: Scene, approach_clip: int | None
+) -> tuple[tuple[Obstruction, ...], tuple[Obstruction, ...]]:
+    """(every other obstruction, the approached clip's) for `plan_step`'s `obstructions` and
+    `approached`; ValueError if `approach_clip` is not a clip of the scene."""
+    if approach_clip is None:
+        return obstructions_of(scene), ()
+    others = obstructions_of(scene, (approach_clip,))
+    return others, (_of_clip(scene.clips[approach_clip]),)
+
+
+def _of_clip(clip: Clip) -> Obstruction:
+    return Obstruction(np.array(clip.position_m), clip.radius_m)
 
 
 def plan_step(
