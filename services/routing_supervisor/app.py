@@ -27,7 +27,12 @@ from typing import TypeVar
 import numpy as np
 
 from services.routing_supervisor.alignment import align, aligned, compensate_q
-from services.routing_supervisor.clipping import ClippingParams, clipping_poses, clipping_x_axis
+from services.routing_supervisor.clipping import (
+    ClippingParams,
+    clipping_poses,
+    clipping_x_axis,
+    grasp_before_m,
+)
 from services.routing_supervisor.closing import ClosingOutcome, ClosingParams, closing_step
 from services.routing_supervisor.lookahead import lookahead
 from services.routing_supervisor.machine import AbortReason, RoutingState, allowed
@@ -803,13 +808,9 @@ class Supervisor:
             )
 
     def _grasp_before_m(self, r: Route) -> float:
-        """Arc from the grasp point to the next clip: the fingers' front edge stays
-        `grasp_clearance_m` outside the clip's enclosing cylinder, whatever way the clip
-        turns (24 mm, 5 mm from the jaws along the axis, was less than ΔS's error: a pad
-        touched a clip turned 19° to the cable)."""
-        g = r.scene.planner.gripper
-        half = 0.5 * max(g.finger_width_m, g.pad_length_m)
-        return r.scene.clips[r.next_clip].radius_m + half + self.s.grasp_clearance_m
+        """Arc from the grasp point to the next clip (`clipping.grasp_before_m`)."""
+        clip = r.scene.clips[r.next_clip]
+        return grasp_before_m(clip, r.scene.planner.gripper, self.s.grasp_clearance_m)
 
     async def _align(
         self, r: Route, tcp: TcpPose, local: LocalShape, touch: TouchParams

@@ -53,10 +53,24 @@ import numpy as np
 
 from services.routing_supervisor.pose import TcpPose
 from shared.arrays import F64Array
+from shared.params import GripperGeometry
 from shared.scene import Clip
 
 _UP = np.array([0.0, 0.0, 1.0])
 _SIDE_UNDECIDED = 1e-6
+GRASP_CLEARANCE_M = 0.005
+"""Default gap between the fingers' front edge and the next clip's enclosing cylinder."""
+
+
+def grasp_before_m(
+    clip: Clip, gripper: GripperGeometry, clearance_m: float = GRASP_CLEARANCE_M
+) -> float:
+    """Arc (m) from the grasp point to `clip`: the fingers' front edge, half a finger (or
+    pad) ahead of the TCP, stays `clearance_m` outside the clip's enclosing cylinder,
+    whatever way the clip turns (24 mm, 5 mm from the jaws along the axis, was less than
+    ΔS's error: a pad touched a clip turned 19° to the cable)."""
+    half = 0.5 * max(gripper.finger_width_m, gripper.pad_length_m)
+    return clip.radius_m + half + clearance_m
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ from typing import ClassVar
 from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
+from services.routing_supervisor.clipping import GRASP_CLEARANCE_M
 from shared.settings import ServiceSettings
 
 
@@ -52,7 +53,7 @@ class Settings(ServiceSettings):
         "between the pads before it is pulled out of the clip, but does not push them open",
     )
     grasp_clearance_m: float = Field(
-        0.005,
+        GRASP_CLEARANCE_M,
         ge=0,
         description="grasp where the fingers' front edge stays this far outside the next "
         "clip's enclosing cylinder (r_i): r_i + half a finger + this of arc before the clip",

@@ -3,7 +3,7 @@
 Pure code only (the shape estimator and the field planner, no bus, no simulation):
 - `baseline_gap_m`: the local-only baseline (ref. [3]) follows the cable by touch, so its
   TCP path is the cable's rest shape S_F from where it grasps (`START_ARC_M` past clip 1)
-  to where it grasps to clip (`GRASP_BEFORE_M` before the next clip's arc length); the
+  to where it grasps to clip (`grasp_before_m` before the next clip's arc length); the
   smallest finger-to-solid gap along it (negative: a finger inside a clip or an obstacle);
 - `field_walk`: the field strategy's steps as the routing supervisor takes them, with the
   cable aligned between the fingers (α = q = γ = 0): Δχ from equation (2) capped by the arc
@@ -12,7 +12,7 @@ Pure code only (the shape estimator and the field planner, no bus, no simulation
   does) and ΔS grown by its chord, until the grasp point is within the final slide
   (`FINAL_SLIDE_M`, which the supervisor slides without the field) or the planner is
   stuck far from O_T (the supervisor's "near enough" rule otherwise moves on).
-The numbers mirror the routing supervisor's defaults (`START_ARC_M`, `GRASP_BEFORE_M`,
+The numbers mirror the routing supervisor's defaults (`START_ARC_M`, `grasp_before_m`,
 `FINAL_SLIDE_M`, `NEAR_FRACTION`).
 """
 
@@ -24,6 +24,7 @@ import numpy as np
 
 from services.field_planner.clearance import min_gap_m
 from services.field_planner.plan import PlanOutcome, PlanResult, obstructions_of, plan_step
+from services.routing_supervisor.clipping import grasp_before_m
 from services.shape_estimator.estimate import TcpHold, estimate_shape
 from shared.arrays import F64Array
 from shared.curve import CableCurve
@@ -31,7 +32,6 @@ from shared.params import FieldParams
 from shared.scene import Scene
 
 START_ARC_M = 0.06
-GRASP_BEFORE_M = 0.03  # r_i + half a finger + 5 mm for the scenes' 1.5 cm clips
 FINAL_SLIDE_M = 0.02
 NEAR_FRACTION = 0.3
 
@@ -46,7 +46,8 @@ def baseline_path_m(scene: Scene, clipped: list[int], last: int) -> F64Array:
     curve = rest_curve(scene, clipped)
     a0 = curve.closest_arc(np.asarray(scene.clips[last].position_m))
     arc = scene.clips[last].arc_to_next_m or 0.0
-    arcs = np.linspace(a0 + START_ARC_M, a0 + arc - GRASP_BEFORE_M, 200)
+    before = grasp_before_m(scene.clips[last + 1], scene.planner.gripper)
+    arcs = np.linspace(a0 + START_ARC_M, a0 + arc - before, 200)
     return np.asarray(curve.point(arcs), dtype=np.float64)
 
 
@@ -100,7 +101,8 @@ def field_walk(scene: Scene, field: FieldParams, max_steps: int = 30) -> Walk:
     p = np.asarray(curve.point(a0 + START_ARC_M), dtype=np.float64)
     q = _pose(p, curve.tangent(a0 + START_ARC_M))
     sbar = START_ARC_M
-    target = (scene.clips[0].arc_to_next_m or 0.0) - GRASP_BEFORE_M
+    before = grasp_before_m(scene.clips[1], scene.planner.gripper)
+    target = (scene.clips[0].arc_to_next_m or 0.0) - before
     la = scene.planner.lookahead
     obs = obstructions_of(scene)
     tcp = [p]

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from services.routing_supervisor.clipping import ClippingParams, clipping_poses
+from services.routing_supervisor.clipping import ClippingParams, clipping_poses, grasp_before_m
 from services.routing_supervisor.pose import TcpPose
+from shared.params import GripperGeometry
 from shared.scene import Clip
 
 UP = np.array([0.0, 0.0, 1.0])
@@ -132,3 +133,11 @@ def test_the_zig_zag_is_centred_away_from_where_the_cable_lay() -> None:
     grasped_right = level_pose((0.27, 0.075, 0.05), 0.0)
     first = {s.name: s.pose for s in clipping_poses(clip, grasped_right, params)}["press 1"]
     np.testing.assert_allclose(first.position_m[:2], [0.276, 0.1 + 0.004 - 0.008], atol=1e-12)
+
+
+def test_the_grasp_point_keeps_the_fingers_front_edge_outside_the_clip() -> None:
+    clip = Clip(position_m=(0.3, 0.1, 0.05), heading_rad=0.0, radius_m=0.015)
+    gripper = GripperGeometry(finger_width_m=0.02, pad_length_m=0.024)
+    # r_i + half the longer of finger and pad + the clearance
+    assert grasp_before_m(clip, gripper, 0.005) == pytest.approx(0.015 + 0.012 + 0.005)
+    assert grasp_before_m(clip, GripperGeometry()) == pytest.approx(0.03)
