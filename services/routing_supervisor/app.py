@@ -548,15 +548,18 @@ class Supervisor:
         )
 
     # ------------------------------------------------------------------ services
-    async def estimate(self, r: Route, tcp: TcpPose | None) -> CableCurve:
-        """S_F from the shape estimator (and the checks its reactions allow)."""
+    async def estimate(
+        self, r: Route, tcp: TcpPose | None, also_clipped: tuple[int, ...] = ()
+    ) -> CableCurve:
+        """S_F from the shape estimator (and the checks its reactions allow), the cable held
+        by the route's clipped clips and `also_clipped` (one just filled, not yet counted)."""
         if tcp is not None:
             r.sbar_m = self._consistent_sbar(r, tcp)
         t0 = time.perf_counter()
         req = ShapeRequest(
             request_id=r.step,
             scene=r.scene,
-            clipped=tuple(sorted(r.clipped)),
+            clipped=tuple(sorted({*r.clipped, *also_clipped})),
             tcp=None if tcp is None else Pose.of(tcp.position_m, tcp.quat_wxyz),
             tcp_arc_m=None if tcp is None else r.sbar_m,
             warm_start_m=r.nodes_m,  # the previous estimate: a few Newton steps, not twenty
@@ -639,11 +642,7 @@ class Supervisor:
         return fitted
 
     async def plan(
-        self,
-        r: Route,
-        tcp: TcpPose,
-        delta_chi_m: float,
-        local: LocalShapeEstimate,
+        self, r: Route, tcp: TcpPose, delta_chi_m: float, local: LocalShapeEstimate
     ) -> list[TcpPose]:
         """The goal poses of one step on the potential field towards the next clip."""
         t0 = time.perf_counter()
@@ -944,11 +943,7 @@ class Supervisor:
         regrasp = TcpPose(clip_point + self.s.clear_after_clip_m * x_axis, tcp.quat_wxyz)
         if r.start.strategy == "field":
             r.nodes_m = None  # held differently now: a warm start found a buckled shape
-            r.clipped.append(clip_index)
-            try:
-                curve = await self.estimate(r, None)
-            finally:
-                r.clipped.remove(clip_index)
+            curve = await self.estimate(r, None, also_clipped=(clip_index,))
             arc = curve.closest_arc(clip_point) + self.s.clear_after_clip_m
             heading = _horizontal(curve.tangent(arc))
             heading = heading if float(heading @ x_axis) >= 0.0 else -heading
