@@ -93,6 +93,11 @@ class Obstacle(_Frozen):
 
     top_m: Vec3
     radius_m: float = Field(gt=0)
+    falloff_m: float | None = Field(
+        None,
+        gt=0,
+        description="d_h of this obstacle's repulsive region (default planner.field.falloff_m)",
+    )
 
 
 class Scene(_Frozen):
@@ -110,6 +115,11 @@ class Scene(_Frozen):
         if problems:
             raise ValueError("; ".join(problems))
         return self
+
+    def obstacle_falloff_m(self, k: int) -> float:
+        """d_h of obstacles[k]: its own falloff_m, or planner.field.falloff_m."""
+        own = self.obstacles[k].falloff_m
+        return self.planner.field.falloff_m if own is None else own
 
     def clip_arcs_m(self) -> tuple[float, ...]:
         """Arc length from the cable's start to every clip point."""
@@ -152,14 +162,26 @@ def _scene_problems(scene: Scene) -> list[str]:
                 f"cable.length_m: {scene.cable.length_m:.4f} m is shorter than the "
                 f"{used:.4f} m that first_clip_arc_m and the clips' arc_to_next_m need"
             )
+    return problems + _falloff_problems(scene)
+
+
+def _falloff_problems(scene: Scene) -> list[str]:
+    """Every repulsive region must reach past its solid."""
+    problems: list[str] = []
     falloff = scene.planner.field.falloff_m
-    radii = [("clips", i, c.radius_m) for i, c in enumerate(scene.clips)]
-    radii += [("obstacles", i, o.radius_m) for i, o in enumerate(scene.obstacles)]
-    for name, i, radius in radii:
-        if falloff <= radius:
+    for i, c in enumerate(scene.clips):
+        if falloff <= c.radius_m:
             problems.append(
-                f"planner.field.falloff_m: {falloff} m must exceed {name}[{i}].radius_m "
-                f"({radius} m)"
+                f"planner.field.falloff_m: {falloff} m must exceed clips[{i}].radius_m "
+                f"({c.radius_m} m)"
+            )
+    for i, o in enumerate(scene.obstacles):
+        d_h = scene.obstacle_falloff_m(i)
+        if d_h <= o.radius_m:
+            own = o.falloff_m is not None
+            where = f"obstacles[{i}].falloff_m" if own else "planner.field.falloff_m"
+            problems.append(
+                f"{where}: {d_h} m must exceed obstacles[{i}].radius_m ({o.radius_m} m)"
             )
     return problems
 

@@ -115,9 +115,10 @@ def field_params(scene: Scene, args: argparse.Namespace) -> FieldParams:
         raise ConfigError(f"planner overrides: {exc}") from None
     half_width = scene.planner.gripper.reach_m
     for i, ob in enumerate(obstructions_of(scene)):
-        if params.falloff_m <= ob.radius_m + half_width:
+        d_h = ob.falloff_or(params.falloff_m)
+        if d_h <= ob.radius_m + half_width:
             raise ConfigError(
-                f"falloff {params.falloff_m} m must exceed the radius {ob.radius_m} m of "
+                f"falloff {d_h} m must exceed the radius {ob.radius_m} m of "
                 f"obstruction {i + 1} (clips first, then obstacles) plus half the finger "
                 f"width {half_width} m"
             )

@@ -37,7 +37,7 @@ def _extent(result: PlanResult) -> tuple[float, float, float, float]:
     if result.global_point_m is not None:
         pts.append(result.global_point_m[None, :2])
     xy = np.vstack(pts)
-    d_h = pf.bumps.falloff_m
+    d_h = pf.bumps.reach_m
     centres = pf.bumps.centres_xy_m
     if len(centres):
         gap = np.linalg.norm(centres[:, None, :] - xy[None, :, :], axis=2).min(axis=1)
@@ -123,7 +123,6 @@ def _marks(result: PlanResult) -> list[tuple[str, F64Array, tuple[str, str]]]:
 def _draw_obstructions(ax: Axes, result: PlanResult) -> None:
     pf = result.field
     bumps = pf.bumps
-    d_h = bumps.falloff_m
     phi = math.atan2(bumps.major[1], bumps.major[0])
     active = np.flatnonzero(pf.active)
     alpha = np.linspace(0.0, 2.0 * math.pi, 181)
@@ -135,6 +134,7 @@ def _draw_obstructions(ax: Axes, result: PlanResult) -> None:
             ax.add_patch(Circle(c, ob.radius_m, fill=False, color="gray", ls=":", lw=1))
             continue
         j = int(hit[0])
+        d_h = float(bumps.falloffs_m[j])
         r_c = float(bumps.cores_m[j])
         k = float(bumps.stretch[j])
         ax.add_patch(Circle(c, r_c, fill=False, color="black", ls=":", lw=0.8))

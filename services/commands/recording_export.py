@@ -253,7 +253,7 @@ def scene_update(scene: Scene, log_ns: int) -> Any:
         entities.append(
             line_entity(
                 f"obstacle{k + 1}.repulsive",
-                _circle(x, y, top, d_h),
+                _circle(x, y, top, scene.obstacle_falloff_m(k)),
                 (1.0, 1.0, 1.0, 0.8),
                 log_ns,
                 0.001,

@@ -117,7 +117,8 @@ def _draw_scene(ax: Axes, scene: Scene, side: bool) -> None:
             ax.add_patch(Rectangle((x - ob.radius_m, 0.0), 2 * ob.radius_m, top, color="tab:brown"))
             continue
         ax.add_patch(Circle((x, y), ob.radius_m, color="tab:brown", alpha=0.8))
-        ax.add_patch(Circle((x, y), d_h, fill=False, ls="--", color="tab:brown", lw=0.8))
+        d_k = scene.obstacle_falloff_m(k)
+        ax.add_patch(Circle((x, y), d_k, fill=False, ls="--", color="tab:brown", lw=0.8))
         ax.annotate(f"o{k + 1}", (x, y), textcoords="offset points", xytext=(4, -10))
 
 

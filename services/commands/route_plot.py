@@ -29,7 +29,8 @@ def _draw_scene(top: Any, side: Any, scene: Scene) -> None:
     for k, o in enumerate(scene.obstacles):
         x, y, z = o.top_m
         top.add_patch(Circle((x, y), o.radius_m, color="tab:brown", alpha=0.6))
-        top.add_patch(Circle((x, y), falloff, fill=False, ls="--", color="tab:brown"))
+        d_h = scene.obstacle_falloff_m(k)
+        top.add_patch(Circle((x, y), d_h, fill=False, ls="--", color="tab:brown"))
         top.annotate(f"ω{k + 1}", (x, y), textcoords="offset points", xytext=(4, 6))
         side.add_patch(
             Rectangle((x - o.radius_m, 0), 2 * o.radius_m, z, color="tab:brown", alpha=0.6)

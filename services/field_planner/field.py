@@ -128,11 +128,13 @@ def build_field(
     o_t[2] = mu_rule(float(o_t[2]), float(p_e[2]), params.mu_m)
     attraction = attractive_field(p_e, o_t)
     obs = tuple(obstructions)
+    falloffs = np.array([ob.falloff_or(params.falloff_m) for ob in obs], dtype=np.float64)
     for i, ob in enumerate(obs):
-        if params.falloff_m <= ob.radius_m + half_width_m:
+        if falloffs[i] <= ob.radius_m + half_width_m:
             raise ValueError(
-                f"falloff_m ({params.falloff_m} m) must exceed obstruction {i}'s radius "
-                f"({ob.radius_m} m) plus half the finger width ({half_width_m} m)"
+                f"falloff_m ({falloffs[i]} m{'' if ob.falloff_m is None else ', its own'}) "
+                f"of obstruction {i} must exceed its radius ({ob.radius_m} m) plus half the "
+                f"finger width ({half_width_m} m)"
             )
     tops = np.array([ob.top_m for ob in obs], dtype=np.float64).reshape(-1, 3)
     radii = np.array([ob.radius_m for ob in obs], dtype=np.float64)
@@ -148,7 +150,7 @@ def build_field(
         section[active],
         p_e,
         o_t,
-        params.falloff_m,
+        falloffs[active],
         params.gamma_min_m,
         params.reshape,
     )
@@ -156,7 +158,7 @@ def build_field(
         centres_xy_m=centres,
         heights_m=params.repulsive_gain * height[active],
         cores_m=section[active] + half_width_m,
-        falloff_m=params.falloff_m,
+        falloffs_m=falloffs[active],
         major=phi,
         stretch=shaped.stretch,
     )

@@ -1,6 +1,7 @@
 """One planning step of paper Section V: from the TCP pose to a smooth, collision-free path.
 
-`plan_step` chains the pieces: O_L, O_G and O_T (`target`), the field P with the μ rule,
+`plan_step` chains the pieces: O_L, O_G and O_T (`target`; O_T moved out of any solid's
+grown core, `target.out_of_cores`), the field P with the μ rule,
 rules A/B/C, reshaping and mirroring (`field`), the fixed-step gradient planner
 (`planner`), the path's heights (`PotentialField.path_height`), the cubic fit and the goal
 poses with the Slerp from Q_E to Q_G (`path`).
@@ -33,7 +34,7 @@ from services.field_planner.path import (
 )
 from services.field_planner.planner import PlanOutcome, default_patience, walk
 from services.field_planner.repulsive import Obstruction
-from services.field_planner.target import find_target
+from services.field_planner.target import find_target, out_of_cores
 from shared.arrays import F64Array
 from shared.curve import CableCurve
 from shared.params import FieldParams, GripperGeometry
@@ -59,8 +60,9 @@ class PlanResult:
     steps_m (k, 3): the planner's raw points from p_E (z from `path_height`);
     path_m (m, 3): the fitted path, about 1 mm apart; goal_positions_m (g, 3) and
     goal_orientations_wxyz (g, 4): the intermediate goal poses, the last at the path's end;
-    target_m: O_T after the μ rule; local_point_m: O_L; global_point_m: O_G (None without
-    a global shape); stuck_at_m: where no progress was detected (None otherwise);
+    target_m: O_T out of the grown cores and after the μ rule; local_point_m: O_L;
+    global_point_m: O_G (None without a global shape); stuck_at_m: where no progress was
+    detected (None otherwise);
     global_at_curve_end: S_F ended before Δχ, O_G is its end; path_fit: "cubic",
     "piecewise-cubic", "spline" or "point" (see `path.fit_path`), or "points" (the planner's
     own points, when the fit cut into a grown solid they kept out of); clearance_m: the smallest
@@ -94,7 +96,9 @@ def obstructions_of(scene: Scene, passive_clips: Sequence[int] = ()) -> tuple[Ob
                 f"passive clip {i} is not a clip of the scene (0..{len(scene.clips) - 1})"
             )
     clips = tuple(_of_clip(c) for i, c in enumerate(scene.clips) if i not in passive_clips)
-    obstacles = tuple(Obstruction(np.array(o.top_m), o.radius_m) for o in scene.obstacles)
+    obstacles = tuple(
+        Obstruction(np.array(o.top_m), o.radius_m, o.falloff_m) for o in scene.obstacles
+    )
     return clips + obstacles
 
 
@@ -152,14 +156,16 @@ def plan_step(
     )
     o_t_xy = target.target_m[:2]
     obstructions = [*obstructions] + [
-        a for a in approached if np.linalg.norm(o_t_xy - a.top_m[:2]) > params.falloff_m
+        a
+        for a in approached
+        if np.linalg.norm(o_t_xy - a.top_m[:2]) > a.falloff_or(params.falloff_m)
     ]
     half_width = gripper.reach_m
     # The field's cores are 1 mm wider than the clearance the result must keep: the fixed
     # 4 mm steps can graze a core's edge by a fraction of a millimetre.
-    pf = build_field(
-        p_e, target.target_m, obstructions, params, half_width + _CORE_MARGIN_M, heading_xy=x_e[:2]
-    )
+    core_extra = half_width + _CORE_MARGIN_M
+    reachable = out_of_cores(target.target_m, p_e, obstructions, core_extra)
+    pf = build_field(p_e, reachable, obstructions, params, core_extra, heading_xy=x_e[:2])
     o_t = pf.target_m
     raw = walk(
         pf,
@@ -167,7 +173,7 @@ def plan_step(
         params.step_m,
         params.tolerance_m,
         params.max_steps,
-        default_patience(params.step_m, params.falloff_m),
+        default_patience(params.step_m, max(params.falloff_m, pf.bumps.reach_m)),
     )
     xy = raw.points_xy_m
     steps = np.column_stack([xy, pf.path_height(xy)])

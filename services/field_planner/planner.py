@@ -91,7 +91,7 @@ def walk(
     revisit = 0.25 * step_m
     visited: dict[tuple[int, int], list[int]] = {_cell(x, y, revisit): [0]}
     # Bumps that can act within the next REFRESH steps, re-found every REFRESH steps.
-    reach = field.bumps.falloff_m + REFRESH * step_m
+    reach = field.bumps.reach_m + REFRESH * step_m
     candidates: list[int] = []
     if best <= tolerance_m:
         return Walk(PlanOutcome.REACHED, points[:1].copy(), None, 0)

@@ -17,7 +17,8 @@ So in every case H_h = max(z_h + r_h − z_E, 0): the height of the solid above 
 The TCP is a point but the fingers reach w/2 (half the finger width) to either side, so
 the field keeps the TCP out of the solid grown by w/2: the core radius is r_c = r_f + w/2
 (the configuration-space obstacle; w = 0 gives the bare solid). The falloff distance d_h
-must exceed r_c.
+must exceed r_c. Each solid may have its own d_h (the paper indexes it by h: a tall
+fixture may want a wider region than a clip); without one it takes the field's.
 
 The bump R_h is H_h (times `repulsive_gain`) times a profile g:
 
@@ -62,10 +63,12 @@ MIN_RING = 0.1
 
 @dataclass(frozen=True)
 class Obstruction:
-    """A clip or an obstacle: the top point p_h of its cylinder's axis and its radius r_h."""
+    """A clip or an obstacle: the top point p_h of its cylinder's axis, its radius r_h and
+    its own falloff distance d_h (None: the field's `FieldParams.falloff_m`)."""
 
     top_m: F64Array
     radius_m: float
+    falloff_m: float | None = None
 
     def __post_init__(self) -> None:
         top = np.asarray(self.top_m, dtype=np.float64)
@@ -73,7 +76,17 @@ class Obstruction:
             raise ValueError(f"top_m must be a finite (3,) point, got {self.top_m!r}")
         if not (np.isfinite(self.radius_m) and self.radius_m > 0):
             raise ValueError(f"radius_m must be finite and > 0, got {self.radius_m}")
+        if self.falloff_m is not None and not (
+            np.isfinite(self.falloff_m) and self.falloff_m > self.radius_m
+        ):
+            raise ValueError(
+                f"falloff_m must be finite and > radius_m ({self.radius_m}), got {self.falloff_m}"
+            )
         object.__setattr__(self, "top_m", top)
+
+    def falloff_or(self, default_m: float) -> float:
+        """d_h: this solid's own, or `default_m`."""
+        return default_m if self.falloff_m is None else self.falloff_m
 
 
 def solid_above(tops_m: F64Array, radii_m: F64Array, z_e_m: float) -> tuple[F64Array, F64Array]:
@@ -94,15 +107,20 @@ class Bumps:
     """The active repulsive bumps (rules A/B; rule-C solids are left out), in arrays.
 
     centres_xy_m (M, 2), heights_m (M,) = gain·H_h, cores_m (M,) = r_c = r_f + w/2,
-    falloff_m = d_h, major (2,) = φ, stretch (M,) = k = Γ_1/Γ_2 ≥ 1 (1 = round).
+    falloffs_m (M,) = d_h, major (2,) = φ, stretch (M,) = k = Γ_1/Γ_2 ≥ 1 (1 = round).
     """
 
     centres_xy_m: F64Array
     heights_m: F64Array
     cores_m: F64Array
-    falloff_m: float
+    falloffs_m: F64Array
     major: F64Array
     stretch: F64Array
+
+    @property
+    def reach_m(self) -> float:
+        """The largest d_h: no bump acts farther than this from its axis (0 without bumps)."""
+        return float(self.falloffs_m.max()) if len(self.falloffs_m) else 0.0
 
     @property
     def minor(self) -> F64Array:
@@ -112,14 +130,14 @@ class Bumps:
     @cached_property
     def ring_stretch(self) -> F64Array:
         """k_r (M,) ≥ 1: how much thinner each ring is across φ than along it."""
-        width = self.falloff_m - self.cores_m
-        across = np.maximum(self.falloff_m / self.stretch, self.cores_m + MIN_RING * width)
+        width = self.falloffs_m - self.cores_m
+        across = np.maximum(self.falloffs_m / self.stretch, self.cores_m + MIN_RING * width)
         return np.asarray(width / (across - self.cores_m), dtype=np.float64)
 
     def across_reach_m(self) -> F64Array:
         """How far each repulsive region reaches across φ: o = r_c + (d_h − r_c)/k_r, (M,)."""
         return np.asarray(
-            self.cores_m + (self.falloff_m - self.cores_m) / self.ring_stretch, dtype=np.float64
+            self.cores_m + (self.falloffs_m - self.cores_m) / self.ring_stretch, dtype=np.float64
         )
 
     def _parts(self, xy_m: F64Array) -> tuple[F64Array, ...]:
@@ -135,7 +153,7 @@ class Bumps:
         """R_h of every bump at (..., 2) points: (..., M) in m."""
         flat = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
         _, _, rho, stretched = self._parts(flat)
-        r_c, width = self.cores_m, self.falloff_m - self.cores_m
+        r_c, width = self.cores_m, self.falloffs_m - self.cores_m
         dome = 1.0 - DOME + DOME * (1.0 - (rho / r_c) ** 2) ** 2
         m = stretched / np.maximum(rho, 1e-300)
         t = np.clip((rho - r_c) * m / width, 0.0, 1.0)
@@ -151,7 +169,7 @@ class Bumps:
         """∇ Σ_h R_h at (..., 2) points, (..., 2), by the chain rule (see `gradient_at`)."""
         flat = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
         along, across, rho, stretched = self._parts(flat)
-        r_c, width, k2 = self.cores_m, self.falloff_m - self.cores_m, self.ring_stretch**2
+        r_c, width, k2 = self.cores_m, self.falloffs_m - self.cores_m, self.ring_stretch**2
         # dome: ∇g = −4κ(1 − ρ²/r_c²)/r_c² · u
         dome_w = -4.0 * DOME * (1.0 - (rho / r_c) ** 2) / r_c**2
         dome_a, dome_c = dome_w * along, dome_w * across
@@ -178,7 +196,9 @@ class Bumps:
         return np.ascontiguousarray(c[:, 0]), np.ascontiguousarray(c[:, 1])
 
     @cached_property
-    def _lists(self) -> tuple[list[float], list[float], list[float], list[float], list[float]]:
+    def _lists(
+        self,
+    ) -> tuple[list[float], list[float], list[float], list[float], list[float], list[float]]:
         c = self.centres_xy_m
         return (
             c[:, 0].tolist(),
@@ -186,6 +206,7 @@ class Bumps:
             self.heights_m.tolist(),
             self.cores_m.tolist(),
             self.ring_stretch.tolist(),
+            self.falloffs_m.tolist(),
         )
 
     def nearby(self, x_m: float, y_m: float, radius_m: float) -> list[int]:
@@ -202,18 +223,18 @@ class Bumps:
     ) -> tuple[float, float]:
         """∇ Σ_h R_h at one point, the same formulas as `gradient`, for the planner's loop.
 
-        Only bumps within d_h of the point contribute (m ≥ 1, so t ≥ (ρ − r_c)/(d_h − r_c)):
-        `candidates` (default: `nearby(x, y, d_h)`) must include every such bump; the few
-        are summed as scalars.
+        Only bumps within their d_h of the point contribute (m ≥ 1, so t ≥ (ρ − r_c)/(d_h −
+        r_c)): `candidates` (default: `nearby(x, y, reach_m)`) must include every such bump;
+        the few are summed as scalars.
         """
-        near = self.nearby(x_m, y_m, self.falloff_m) if candidates is None else candidates
+        near = self.nearby(x_m, y_m, self.reach_m) if candidates is None else candidates
         if not near:
             return 0.0, 0.0
-        cx, cy, heights, cores, ring = self._lists
+        cx, cy, heights, cores, ring, falloffs = self._lists
         mx, my = float(self.major[0]), float(self.major[1])
-        d_h = self.falloff_m
         gx = gy = 0.0
         for h in near:
+            d_h = falloffs[h]
             ux, uy = x_m - cx[h], y_m - cy[h]
             a = ux * mx + uy * my
             b = -ux * my + uy * mx

@@ -24,7 +24,8 @@ between two obstacles once their outlines across φ fall below half their distan
 fingers still cannot reach either solid.
 
 Our definitions of the paper's two conditions:
-- overlap: the repulsive discs of two active bumps intersect, |p_h − p_j|_xy < 2·d_h;
+- overlap: the repulsive discs of two active bumps intersect, |p_h − p_j|_xy < d_h + d_j
+  (2·d_h when they share the field's d_h);
 - near: the bump can be met during this planning step, |p_E − p_h|_xy < |O_T − p_E|_xy + d_h
   (the TCP travels about |O_T − p_E|_xy and a bump reaches d_h from its axis).
 A bump is reshaped when it is near and overlaps another near bump.
@@ -70,25 +71,27 @@ def reshape(
     sections_m: F64Array,
     tcp_position_m: F64Array,
     target_m: F64Array,
-    falloff_m: float,
+    falloff_m: float | F64Array,
     gamma_min_m: float,
     enabled: bool,
 ) -> Reshaping:
-    """Figure 7 for M active bumps: centres (M, 2), tops (M, 3), section radii r_f (M,).
+    """Figure 7 for M active bumps: centres (M, 2), tops (M, 3), section radii r_f (M,),
+    falloff distances d_h (one for all, or (M,)).
 
     r_h of the paper's ellipse is the falloff d_h (module docstring); Γ_2/2 ≥ r_f.
     """
     m = len(sections_m)
-    round_half = np.full(m, falloff_m)
+    d_h = np.broadcast_to(np.asarray(falloff_m, dtype=np.float64), (m,))
+    round_half = d_h.copy()
     if not enabled or m < 2:
         return Reshaping(np.ones(m), round_half, np.zeros(m, dtype=bool))
-    reach = float(np.linalg.norm(target_m[:2] - tcp_position_m[:2])) + falloff_m
+    reach = float(np.linalg.norm(target_m[:2] - tcp_position_m[:2])) + d_h
     near = np.linalg.norm(centres_xy_m - tcp_position_m[:2], axis=1) < reach
     gap = np.linalg.norm(centres_xy_m[:, None, :] - centres_xy_m[None, :, :], axis=2)
-    overlap = (gap < 2.0 * falloff_m) & near[None, :] & ~np.eye(m, dtype=bool)
+    overlap = (gap < d_h[:, None] + d_h[None, :]) & near[None, :] & ~np.eye(m, dtype=bool)
     reshaped = near & overlap.any(axis=1)
     distance = np.maximum(np.linalg.norm(tops_m - tcp_position_m, axis=1), 1e-9)
-    half_gamma2 = np.maximum(falloff_m**2 / distance, gamma_min_m / 2.0)  # Γ_2/2
-    half_gamma2 = np.clip(half_gamma2, sections_m, falloff_m)  # r_f ≤ Γ_2/2 ≤ Γ_1/2
+    half_gamma2 = np.maximum(d_h**2 / distance, gamma_min_m / 2.0)  # Γ_2/2
+    half_gamma2 = np.clip(half_gamma2, sections_m, d_h)  # r_f ≤ Γ_2/2 ≤ Γ_1/2
     half_gamma2 = np.where(reshaped, half_gamma2, round_half)
-    return Reshaping(falloff_m / half_gamma2, half_gamma2, reshaped)
+    return Reshaping(d_h / half_gamma2, half_gamma2, reshaped)

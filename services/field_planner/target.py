@@ -6,16 +6,26 @@
   O_G is the end of S_F and `Target.global_at_curve_end` says so.
 - O_T = (W_L·O_L + W_G·O_G)/(W_L + W_G). Without a global shape (curve None), O_T = O_L
   whatever the weights. The μ rule is applied later, by the field (`attractive.mu_rule`).
+- `out_of_cores`: where the cable runs within a finger's reach of a solid, O_T on it lies
+  inside that solid's grown core, where the TCP may never be; the planner would stop at the
+  edge of the core, short of a target it cannot reach, and report no progress. O_T is moved
+  straight out of the core, to its edge, instead: the fingers go as near the cable's
+  predicted point as they may and pull the cable away from the solid (method.md leaves
+  the case open; the paper's Configuration I has the cable enter a clip's region).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from services.field_planner.repulsive import Obstruction, solid_above
 from shared.arrays import F64Array
 from shared.curve import CableCurve
+
+_OUT_OF_CORE_PASSES = 8
 
 
 @dataclass(frozen=True)
@@ -57,3 +67,42 @@ def find_target(
         at_end = False
     o_t = (w_local * o_l + w_global * o_g) / (w_local + w_global)
     return Target(o_l, np.asarray(o_g, dtype=np.float64), float(arc), at_end, o_t)
+
+
+def out_of_cores(
+    target_m: F64Array,
+    tcp_position_m: F64Array,
+    obstructions: Sequence[Obstruction],
+    core_extra_m: float,
+) -> F64Array:
+    """O_T (3,) moved horizontally out of every solid's grown core, to its edge.
+
+    A core is the section r_f of the solid's part above the lower of the TCP's and the
+    target's heights (rules A/B/C, as the field decides them) grown by `core_extra_m` (the
+    fingers' reach and the field's margin). O_T is pushed radially away from the solid's
+    axis (away from the TCP if it sits on the axis); a push out of one core can land in
+    another, so this repeats a few times; a target that stays inside (between overlapping
+    cores) is returned where the last push left it, and the planner reports no progress
+    towards it. The height is unchanged.
+    """
+    o_t = np.array(target_m, dtype=np.float64)
+    if not obstructions:
+        return o_t
+    p_e = np.asarray(tcp_position_m, dtype=np.float64)
+    tops = np.array([ob.top_m for ob in obstructions])
+    radii = np.array([ob.radius_m for ob in obstructions])
+    _, section = solid_above(tops, radii, min(float(p_e[2]), float(o_t[2])))
+    cores = np.where(section > 0.0, section + core_extra_m, 0.0)
+    for _ in range(_OUT_OF_CORE_PASSES):
+        offsets = o_t[None, :2] - tops[:, :2]
+        dist = np.linalg.norm(offsets, axis=1)
+        inside = np.flatnonzero(dist < cores)
+        if inside.size == 0:
+            break
+        h = int(inside[np.argmax(cores[inside] - dist[inside])])  # the deepest first
+        away = offsets[h] if dist[h] > 1e-9 else p_e[:2] - tops[h, :2]
+        norm = float(np.linalg.norm(away))
+        away = away / norm if norm > 1e-9 else np.array([1.0, 0.0])
+        # a hair past the edge, so the point tests outside on the next pass
+        o_t[:2] = tops[h, :2] + away * cores[h] * (1.0 + 1e-9)
+    return o_t

@@ -82,7 +82,7 @@ def test_candidate_bumps_give_the_same_gradient(rng: np.random.Generator) -> Non
     field = _fields()[0]
     everyone = list(range(len(field.bumps.heights_m)))
     for x, y in rng.uniform([-0.06, -0.08], [0.16, 0.08], size=(200, 2)):
-        near = field.bumps.nearby(float(x), float(y), field.bumps.falloff_m + 0.01)
+        near = field.bumps.nearby(float(x), float(y), field.bumps.reach_m + 0.01)
         default = field.uphill_at(float(x), float(y))
         assert field.uphill_at(float(x), float(y), near) == pytest.approx(default, abs=1e-15)
         assert field.uphill_at(float(x), float(y), everyone) == pytest.approx(default, abs=1e-15)

@@ -74,7 +74,7 @@ def test_the_core_is_never_squeezed(gamma_min: float) -> None:
     r_c = 0.02 + half_width
     floor = r_c + MIN_RING * (D_H - r_c)
     across = field.bumps.across_reach_m()
-    assert float(field.bumps.falloff_m / field.bumps.stretch[0]) < floor  # Γ_2/2 < r_c
+    assert float(field.bumps.falloffs_m[0] / field.bumps.stretch[0]) < floor  # Γ_2/2 < r_c
     np.testing.assert_allclose(across, floor)
     centre = obs[0].top_m[:2]
     for theta in np.linspace(0.0, 2.0 * math.pi, 37):
