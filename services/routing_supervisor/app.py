@@ -36,6 +36,7 @@ from services.routing_supervisor.clipping import (
 from services.routing_supervisor.closing import ClosingOutcome, ClosingParams, closing_step
 from services.routing_supervisor.lookahead import lookahead
 from services.routing_supervisor.machine import AbortReason, RoutingState, allowed
+from services.routing_supervisor.near_target import near_enough
 from services.routing_supervisor.pose import TcpPose
 from services.routing_supervisor.progress import travelled_along_cable_m
 from services.routing_supervisor.retention import pulled_out
@@ -92,7 +93,6 @@ _UP = np.array([0.0, 0.0, 1.0])
 _REACHED_TOLERANCE_M = 0.004
 _OVER_CLIP_M = 0.03  # TCP height above a clip point when moving over it, fingers open
 _Q_RESENSE_M = 0.002
-_NEAR_TARGET_FRACTION = 0.3
 _OFF_CABLE_M = 0.005  # the estimator accepts a span taut within this
 _MAX_GAMMA_TURN_RAD = np.radians(10.0)
 # A motion stopped for one of these is held and resumed, not a failed route: the data went
@@ -144,23 +144,6 @@ def _slid_m(positions_m: F64Array, quats_wxyz: F64Array) -> float:
     """
     chord = float(np.linalg.norm(positions_m[-1] - positions_m[0]))
     return max(chord, travelled_along_cable_m(positions_m, quats_wxyz), 0.0)
-
-
-def _near_enough(result: PlanResult, tcp: TcpPose, scene: Scene) -> bool:
-    """Whether a planner that stopped short of O_T still got most of the way there.
-
-    When O_T lies inside a repulsive region's falloff, the minimum of P moves off O_T by a
-    few millimetres and the fixed-step planner cannot come within its tolerance: it ends
-    in "no progress" right beside the target. That is a usable step, not a trap; a real
-    trap (the planner stuck in front of two obstacles) ends far from O_T.
-    """
-    if len(result.goal_positions_m) == 0:
-        return False
-    end = result.goal_positions_m[-1]
-    wanted = float(np.linalg.norm(result.target_m[:2] - tcp.position_m[:2]))
-    missed = float(np.linalg.norm(result.target_m[:2] - end[:2]))
-    limit = max(_NEAR_TARGET_FRACTION * wanted, 3.0 * scene.planner.field.tolerance_m)
-    return missed <= limit and missed < wanted
 
 
 def _trusted(local: LocalShape, touch: TouchParams) -> LocalShape:
@@ -664,7 +647,10 @@ class Supervisor:
         except BusError as exc:
             raise Abort(AbortReason.SERVICE_MISSING, f"field planner: {exc}") from None
         r.compute_s += time.perf_counter() - t0
-        if result.outcome != "reached" and _near_enough(result, tcp, r.scene):
+        end = result.goal_positions_m[-1] if len(result.goal_positions_m) else None
+        if result.outcome != "reached" and near_enough(
+            result.target_m, tcp.position_m, end, r.scene, r.next_clip
+        ):
             log.info(
                 "the field's minimum lies short of O_T: moving there",
                 extra={"outcome": result.outcome, "step": r.step},
@@ -855,10 +841,11 @@ class Supervisor:
         if remaining <= self.s.final_slide_m:
             await self._clip(r, tcp, remaining)
             return
+        # A saturated γ, not trusted to turn the fingers by, still says the cable bends hard
+        # here: Δχ takes it as large as one turn (as 0, it gave 8 cm steps off a bent cable).
         trusted = _trusted(local, touch)
-        la = lookahead(
-            trusted.alpha_rad, trusted.q_m, trusted.gamma_rad, remaining, scene.planner.lookahead
-        )
+        gamma = float(np.clip(local.gamma_rad, -_MAX_GAMMA_TURN_RAD, _MAX_GAMMA_TURN_RAD))
+        la = lookahead(trusted.alpha_rad, trusted.q_m, gamma, remaining, scene.planner.lookahead)
         r.lookahead_m = la.delta_chi_m
         r.step += 1
         if r.step > scene.planner.motion.max_steps:

@@ -11,9 +11,9 @@ Pure code only (the shape estimator and the field planner, no bus, no simulation
   the planned path (then realigned to the cable's height and direction there, as touch
   does) and ΔS grown by its chord, until the grasp point is within the final slide
   (`FINAL_SLIDE_M`, which the supervisor slides without the field) or the planner is
-  stuck far from O_T (the supervisor's "near enough" rule otherwise moves on).
+  stuck far from O_T (the supervisor's `near_enough` rule otherwise moves on).
 The numbers mirror the routing supervisor's defaults (`START_ARC_M`, `grasp_before_m`,
-`FINAL_SLIDE_M`, `NEAR_FRACTION`).
+`FINAL_SLIDE_M`; the supervisor's own `near_target.near_enough`).
 """
 
 from __future__ import annotations
@@ -23,8 +23,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from services.field_planner.clearance import min_gap_m
-from services.field_planner.plan import PlanOutcome, PlanResult, obstructions_of, plan_step
+from services.field_planner.plan import (
+    PlanOutcome,
+    PlanResult,
+    approach_split,
+    obstructions_of,
+    plan_step,
+)
 from services.routing_supervisor.clipping import grasp_before_m
+from services.routing_supervisor.near_target import near_enough
 from services.shape_estimator.estimate import TcpHold, estimate_shape
 from shared.arrays import F64Array
 from shared.curve import CableCurve
@@ -33,7 +40,6 @@ from shared.scene import Scene
 
 START_ARC_M = 0.06
 FINAL_SLIDE_M = 0.02
-NEAR_FRACTION = 0.3
 
 
 def rest_curve(scene: Scene, clipped: list[int]) -> CableCurve:
@@ -75,14 +81,6 @@ def _pose(point_m: F64Array, tangent: F64Array) -> F64Array:
     return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
 
 
-def _near_enough(result: PlanResult, start_m: F64Array, tolerance_m: float) -> bool:
-    if len(result.goal_positions_m) == 0:
-        return False
-    wanted = float(np.linalg.norm(result.target_m[:2] - start_m[:2]))
-    missed = float(np.linalg.norm(result.target_m[:2] - result.goal_positions_m[-1][:2]))
-    return missed <= max(NEAR_FRACTION * wanted, 3.0 * tolerance_m) and missed < wanted
-
-
 def _consistent(scene: Scene, tcp_m: F64Array, sbar_m: float) -> float:
     """ΔS kept where the cable can be: |p_E − c_1| ≤ s̄ ≤ s_1 + s_2 − |p_E − c_3| (±1 mm)."""
     first, last = np.asarray(scene.clips[0].position_m), np.asarray(scene.clips[-1].position_m)
@@ -104,7 +102,8 @@ def field_walk(scene: Scene, field: FieldParams, max_steps: int = 30) -> Walk:
     before = grasp_before_m(scene.clips[1], scene.planner.gripper)
     target = (scene.clips[0].arc_to_next_m or 0.0) - before
     la = scene.planner.lookahead
-    obs = obstructions_of(scene)
+    obs, approached = approach_split(scene, 1)
+    swept = scene.model_copy(update={"planner": scene.planner.model_copy(update={"field": field})})
     tcp = [p]
     results: list[PlanResult] = []
     clearance = np.inf
@@ -116,10 +115,20 @@ def field_walk(scene: Scene, field: FieldParams, max_steps: int = 30) -> Walk:
         delta_chi = max(min(la.max_m, remaining, w_c * 1e9), la.min_m)  # aligned: Δχ capped
         hold = TcpHold(p, q, sbar)
         shape = estimate_shape(scene, clipped, hold, scene.planner.shape)
-        r = plan_step(p, q, delta_chi, CableCurve(shape.nodes_m), obs, field, scene.planner.gripper)
+        r = plan_step(
+            p,
+            q,
+            delta_chi,
+            CableCurve(shape.nodes_m),
+            obs,
+            field,
+            scene.planner.gripper,
+            approached=approached,
+        )
         results.append(r)
         clearance = min(clearance, r.clearance_m)
-        if r.outcome is not PlanOutcome.REACHED and not _near_enough(r, p, field.tolerance_m):
+        end_m = r.goal_positions_m[-1] if len(r.goal_positions_m) else None
+        if r.outcome is not PlanOutcome.REACHED and not near_enough(r.target_m, p, end_m, swept, 1):
             return Walk("stuck", np.array(tcp), clearance, tuple(results))
         end = r.goal_positions_m[-1]
         sbar = _consistent(scene, end, sbar + float(np.linalg.norm(end - p)))
