@@ -50,9 +50,12 @@ def request(scene: Scene, approach: int | None) -> PlanRequest:
 def test_a_passive_clip_is_left_out_of_the_obstructions() -> None:
     scene = config_1(0.09)
     every = obstructions_of(scene)
-    assert len(every) == 3
+    assert len(every) == 4  # three clips, then the post
+    assert every[3].falloff_m == scene.obstacles[0].falloff_m
     kept = obstructions_of(scene, (1,))
-    np.testing.assert_allclose([o.top_m for o in kept], [every[0].top_m, every[2].top_m])
+    np.testing.assert_allclose(
+        [o.top_m for o in kept], [every[0].top_m, every[2].top_m, every[3].top_m]
+    )
     with pytest.raises(ValueError, match="passive clip 3"):
         obstructions_of(scene, (3,))
 
