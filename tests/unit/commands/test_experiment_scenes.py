@@ -27,11 +27,16 @@ from .scene_checks import baseline_gap_m, field_walk
 SCENARIOS = Path(__file__).resolve().parents[3] / "deploy" / "scenarios"
 FOOTPRINT_GRAZE_M = 0.001
 
-SWEEPS: list[tuple[int, dict[str, object]]] = (
-    [(1, {"falloff_m": d_h}) for d_h in (0.05, 0.06, 0.07, 0.08, 0.09)]
-    + [(2, {"w_local": w, "w_global": round(1.0 - w, 1)}) for w in (1.0, 0.7, 0.5, 0.3, 0.0)]
-    + [(3, {"reshape": True, "gamma_min_m": g}) for g in (0.05, 0.0625, 0.075, 0.0875)]
-)
+
+def _run(n: int, **field: object) -> tuple[int, dict[str, object]]:
+    return n, field
+
+
+SWEEPS = [
+    *[_run(1, falloff_m=d_h) for d_h in (0.05, 0.06, 0.07, 0.08, 0.09)],
+    *[_run(2, w_local=w, w_global=round(1.0 - w, 1)) for w in (1.0, 0.7, 0.5, 0.3, 0.0)],
+    *[_run(3, reshape=True, gamma_min_m=g) for g in (0.05, 0.0625, 0.075, 0.0875)],
+]
 
 
 def _scene(n: int) -> Scene:

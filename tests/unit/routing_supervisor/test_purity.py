@@ -8,7 +8,16 @@ from pathlib import Path
 
 import pytest
 
-PURE = ("pose", "touch", "lookahead", "closing", "alignment", "progress", "clipping")
+PURE = (
+    "pose",
+    "touch",
+    "lookahead",
+    "closing",
+    "alignment",
+    "progress",
+    "clipping",
+    "near_target",
+)
 PACKAGE = Path(__file__).resolve().parents[3] / "services" / "routing_supervisor"
 ALLOWED_SHARED = {
     "shared.arrays",
