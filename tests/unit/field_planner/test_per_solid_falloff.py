@@ -10,6 +10,7 @@ from services.field_planner.reshape import reshape
 from shared.errors import SceneError
 from shared.params import FieldParams
 from shared.scene import parse_scene
+from shared.testing import two_clip_scene_data
 
 TCP = np.array([0.0, 0.0, 0.10])
 PARAMS = FieldParams(falloff_m=0.05)
@@ -52,28 +53,11 @@ def test_a_d_h_not_past_the_grown_solid_is_refused_with_its_name() -> None:
 
 
 def test_a_scene_obstacle_d_h_must_exceed_its_radius() -> None:
-    data = {
-        "cable": {
-            "length_m": 0.73,
-            "mass_kg": 0.018,
-            "outer_diameter_m": 0.008,
-            "inner_diameter_m": 0.006,
-            "youngs_modulus_pa": 1.0e8,
-            "first_clip_arc_m": 0.15,
-        },
-        "clips": [
-            {
-                "position_m": [0.3, 0.0, 0.1],
-                "heading_rad": 0.0,
-                "arc_to_next_m": 0.25,
-                "radius_m": 0.015,
-            },
-            {"position_m": [0.5, 0.0, 0.1], "heading_rad": 0.0, "radius_m": 0.015},
-        ],
-        "obstacles": [{"top_m": [0.4, 0.05, 0.12], "radius_m": 0.02, "falloff_m": 0.015}],
-    }
+    data = two_clip_scene_data()
+    data["obstacles"] = [{"top_m": [0.55, 0.15, 0.12], "radius_m": 0.02, "falloff_m": 0.015}]
     with pytest.raises(SceneError, match=r"obstacles\[0\]\.falloff_m: 0.015 m must exceed"):
         parse_scene(data)
-    data["obstacles"][0]["falloff_m"] = 0.03  # type: ignore[index]
-    scene = parse_scene(data)
-    assert scene.obstacle_falloff_m(0) == 0.03
+    data["obstacles"] = [{"top_m": [0.55, 0.15, 0.12], "radius_m": 0.02, "falloff_m": 0.03}]
+    assert parse_scene(data).obstacle_falloff_m(0) == 0.03
+    data["obstacles"] = [{"top_m": [0.55, 0.15, 0.12], "radius_m": 0.02}]
+    assert parse_scene(data).obstacle_falloff_m(0) == FieldParams().falloff_m
