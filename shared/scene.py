@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +21,17 @@ from shared.errors import SceneError
 from shared.params import PlannerParams
 
 Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Solid:
+    """A clip or an obstacle as the potential field sees it: the top of its enclosing
+    cylinder's axis (a clip's point), its radius, and its own repulsive radius d_h (None:
+    planner.field.falloff_m)."""
+
+    top_m: Vec3
+    radius_m: float
+    falloff_m: float | None = None
 
 
 class _Frozen(BaseModel):
@@ -115,6 +128,21 @@ class Scene(_Frozen):
         if problems:
             raise ValueError("; ".join(problems))
         return self
+
+    def solids(self, passive_clips: Sequence[int] = ()) -> tuple[Solid, ...]:
+        """Every clip, then every obstacle, but the clips listed in `passive_clips`
+        (0-based); ValueError for a passive clip that is not a clip of the scene."""
+        for i in passive_clips:
+            if not 0 <= i < len(self.clips):
+                raise ValueError(
+                    f"passive clip {i} is not a clip of the scene (0..{len(self.clips) - 1})"
+                )
+        clips = tuple(
+            Solid(c.position_m, c.radius_m)
+            for i, c in enumerate(self.clips)
+            if i not in passive_clips
+        )
+        return clips + tuple(Solid(o.top_m, o.radius_m, o.falloff_m) for o in self.obstacles)
 
     def obstacle_falloff_m(self, k: int) -> float:
         """d_h of obstacles[k]: its own falloff_m, or planner.field.falloff_m."""

@@ -89,17 +89,10 @@ class PlanResult:
 
 def obstructions_of(scene: Scene, passive_clips: Sequence[int] = ()) -> tuple[Obstruction, ...]:
     """Every clip (top = clip point, radius r_i) and obstacle (top p_k, radius r_k) of a scene,
-    but the clips listed in `passive_clips` (0-based)."""
-    for i in passive_clips:
-        if not 0 <= i < len(scene.clips):
-            raise ValueError(
-                f"passive clip {i} is not a clip of the scene (0..{len(scene.clips) - 1})"
-            )
-    clips = tuple(_of_clip(c) for i, c in enumerate(scene.clips) if i not in passive_clips)
-    obstacles = tuple(
-        Obstruction(np.array(o.top_m), o.radius_m, o.falloff_m) for o in scene.obstacles
+    but the clips listed in `passive_clips` (0-based): `Scene.solids` as `Obstruction`s."""
+    return tuple(
+        Obstruction(np.array(s.top_m), s.radius_m, s.falloff_m) for s in scene.solids(passive_clips)
     )
-    return clips + obstacles
 
 
 def approach_split(

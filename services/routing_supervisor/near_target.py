@@ -33,17 +33,12 @@ def ring_slack_m(target_m: F64Array, scene: Scene, approach_clip: int | None = N
     (3,) horizontally, the approached clip left out; 0 when O_T lies in none."""
     reach = scene.planner.gripper.reach_m
     falloff = scene.planner.field.falloff_m
-    solids = [
-        (c.position_m, c.radius_m, falloff) for i, c in enumerate(scene.clips) if i != approach_clip
-    ]
-    solids += [
-        (o.top_m, o.radius_m, scene.obstacle_falloff_m(k)) for k, o in enumerate(scene.obstacles)
-    ]
     slack = 0.0
     xy = np.asarray(target_m, dtype=np.float64)[:2]
-    for top, radius, d_h in solids:
-        if float(np.linalg.norm(xy - np.asarray(top[:2]))) < d_h:
-            slack = max(slack, d_h - radius - reach)
+    for s in scene.solids(() if approach_clip is None else (approach_clip,)):
+        d_h = falloff if s.falloff_m is None else s.falloff_m
+        if float(np.linalg.norm(xy - np.asarray(s.top_m[:2]))) < d_h:
+            slack = max(slack, d_h - s.radius_m - reach)
     return slack
 
 
