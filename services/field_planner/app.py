@@ -8,6 +8,7 @@ planner cannot use (NaN, a zero look-ahead...) gets an ErrorReply saying why.
 
 from __future__ import annotations
 
+import math
 import time
 
 from services.field_planner.plan import PlanResult as Planned
@@ -55,6 +56,7 @@ def to_message(req: PlanRequest, planned: Planned, plan_ms: float) -> PlanResult
         stuck_at_m=planned.stuck_at_m,
         ascending=planned.ascending,
         plan_ms=plan_ms,
+        clearance_m=planned.clearance_m if math.isfinite(planned.clearance_m) else None,
     )
 
 

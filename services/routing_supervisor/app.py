@@ -129,6 +129,8 @@ class Route:
     nodes_m: F64Array | None = None
     planned: list[F64Array] = field(default_factory=list)
     expected_contact: str | None = None  # the clip the skill is inserting into
+    near_solid: bool = False  # the last planned step passed close to a solid
+    grip: tuple[float, float] | None = None  # the last gripper command (opening m, force N)
 
 
 def _pose(state: RobotState) -> TcpPose:
@@ -523,12 +525,25 @@ class Supervisor:
 
     async def gripper(self, opening_m: float, force_n: float) -> None:
         """Move the fingers and wait until they stop."""
+        if self.route is not None:
+            self.route.grip = None  # unknown until the command has completed
         self.command_id += 1
         await self.command(
             "gripper",
             GripperCommand(command_id=self.command_id, opening_m=opening_m, max_force_n=force_n),
             timeout_s=5.0,
         )
+        if self.route is not None:
+            self.route.grip = (opening_m, force_n)
+
+    async def at_d(self, r: Route, keep: bool) -> None:
+        """The fingers at D: with the sliding force, or kept there with `past_solid_force_n`
+        for motions past a solid (the cable pulled aside pushes the gripper open at the
+        sliding force). The pads always sense at the sliding force. No command when the
+        fingers already are so."""
+        force = self.s.past_solid_force_n if keep else self.s.slide_force_n
+        if r.grip != (r.opening_d_m, force):
+            await self.gripper(r.opening_d_m, force)
 
     # ------------------------------------------------------------------ services
     async def estimate(
@@ -626,8 +641,9 @@ class Supervisor:
 
     async def plan(
         self, r: Route, tcp: TcpPose, delta_chi_m: float, local: LocalShapeEstimate
-    ) -> list[TcpPose]:
-        """The goal poses of one step on the potential field towards the next clip."""
+    ) -> tuple[list[TcpPose], float | None]:
+        """The goal poses of one step on the potential field towards the next clip, and
+        the planned fingers' smallest gap to a solid along them (None: none in reach)."""
         t0 = time.perf_counter()
         req = PlanRequest(
             request_id=r.step,
@@ -663,10 +679,11 @@ class Supervisor:
             )
             raise Abort(AbortReason.PLANNER_STUCK, f"{result.outcome}{where}")
         r.planned.append(result.path_m)
-        return [
+        goals = [
             TcpPose(p, q)
             for p, q in zip(result.goal_positions_m, result.goal_orientations_wxyz, strict=True)
         ]
+        return goals, result.clearance_m
 
     # ------------------------------------------------------------------ the loop
     async def run_route(self, start: RouteStart) -> RouteSummary:
@@ -811,7 +828,9 @@ class Supervisor:
         if abs(local.q_m) > _Q_RESENSE_M:
             # q first (a translation); α and γ are read again with the cable centred,
             # since the pads see the cable's direction poorly near their edge.
+            await self.at_d(r, keep=r.near_solid)
             await self.move([compensate_q(tcp, local.q_m)], speed, "align q")
+            await self.at_d(r, keep=False)
             frame = await self.new_frames(2)
             local = await asyncio.to_thread(
                 estimate_local_shape, frame.forces_n, r.opening_d_m, touch
@@ -820,6 +839,7 @@ class Supervisor:
             state = await self.fresh(self.robot, "robot state")
             tcp = _pose(state)
         tcp = align(tcp, _trusted(local, touch))
+        await self.at_d(r, keep=r.near_solid)
         await self.move([tcp], speed, "align")
         return tcp, (sensed if abs(sensed.q_m) > abs(local.q_m) else local)
 
@@ -828,6 +848,7 @@ class Supervisor:
         scene = r.scene
         speed = scene.planner.motion.speed_limit_m_s
         self.goto(S.SENSING)
+        await self.at_d(r, keep=False)
         frame = await self.new_frames(2)
         local = await asyncio.to_thread(estimate_local_shape, frame.forces_n, r.opening_d_m, touch)
         self._check_touch(local)
@@ -859,12 +880,17 @@ class Supervisor:
             local_msg = LocalShapeEstimate(
                 alpha_rad=local.alpha_rad, q_m=local.q_m, gamma_rad=local.gamma_rad
             )
-            goals = await self.plan(r, tcp, la.delta_chi_m, local_msg)
+            goals, clearance = await self.plan(r, tcp, la.delta_chi_m, local_msg)
+            # A step past a solid pulls the cable aside: until a step no longer does, the
+            # fingers are kept at D while they move (the aligning included), or the cable
+            # pushes the gripper open and the nearer finger into the solid.
+            r.near_solid = clearance is not None and clearance < self.s.past_solid_within_m
         else:
             self.goto(S.PLANNING, f"Δχ {la.delta_chi_m * 1000:.1f} mm, local only")
             goals = [TcpPose(tcp.position_m + la.delta_chi_m * tcp.x_axis, tcp.quat_wxyz)]
             r.planned.append(np.array([tcp.position_m, goals[0].position_m]))
-        self.goto(S.MOVING)
+        self.goto(S.MOVING, "past a solid: fingers kept at D" if r.near_solid else "")
+        await self.at_d(r, keep=r.near_solid)
         r.sbar_m += _slid_m(*await self.move(goals, speed, f"step {r.step}"))
 
     async def _clip(self, r: Route, tcp: TcpPose, remaining_m: float) -> None:
@@ -957,6 +983,7 @@ class Supervisor:
         r.clipped.append(clip_index)
         r.next_clip += 1
         r.sbar_m = self.s.clear_after_clip_m
+        r.near_solid = False
 
     async def serve(self) -> None:
         """Run routes as they are asked for, one at a time."""

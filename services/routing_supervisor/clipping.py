@@ -13,10 +13,12 @@ into the clip: the TCP goes through
    the insertion point is p_i − grasp_before_m·x_E, so that the held stretch, running on
    along x_E, reaches the clip point after the `grasp_before_m` of cable between them;
 3. `insert`: down to the insertion point, at the clip's height;
-4. `press 1` … `press n` (`sweep_passes` of them), then `centre`, with the fingers eased
-   back to D (`loose`: the cable slips between the pads at a few newtons, below a clip's
+4. `press 1` … `press n` (`sweep_passes` of them), then `centre`, with the fingers back
+   at D (`loose`: no longer squeezing it, the cable slips between the pads below a clip's
    retention force, so once the clip has taken it the moves on cannot pull it out again;
-   held firmly, they did, in the simulated cell): on down to
+   squeezed, they did, in the simulated cell; the supervisor keeps the fingers at D with a
+   force limit well above what the cable pushes with, since at 2.2 N the free stretch
+   springing back pushed them open and slipped out from between them): on down to
    `press_depth_m` below the clip's height in a zig-zag across the clip's axis, ∓`sweep_m`
    to either side in turn, and back to the axis at the bottom. The TCP goes below the
    clip's height because the free stretch leaves the pads pitched up (they hold it between
@@ -26,7 +28,7 @@ into the clip: the TCP goes through
    catches a cable pressed down into it and moved across its mouth, as when a person clips
    a hose. The zig-zag is centred `sweep_bias_m` off the axis, away from the side the TCP
    grasped the cable on: the free stretch springs back towards where it lay (by 2 to 8 mm
-   in the simulated cell), and the more so with the fingers eased. `centre` is back on the
+   in the simulated cell), and the more so with the fingers loose. `centre` is back on the
    axis, so that the fingers, opened, lift clear of the jaws either side. With
    `sweep_passes` = 0, `insert` goes straight to the bottom.
 

@@ -46,11 +46,27 @@ class Settings(ServiceSettings):
     closing_start_m: float = Field(0.014, gt=0, description="fast close to here, then step")
     slide_force_n: float = Field(1.5, gt=0, description="finger force limit while sliding")
     grasp_force_n: float = Field(5.0, gt=0, description="finger force limit when grasping")
-    press_force_n: float = Field(
-        2.2,
+    past_solid_force_n: float = Field(
+        12.0,
         gt=0,
-        description="finger force limit at D while pressing into a clip: the cable slips "
-        "between the pads before it is pulled out of the clip, but does not push them open",
+        description="finger force limit at D for a step whose fingers pass within "
+        "past_solid_within_m of a solid: the step pulls the cable aside, and at the sliding force "
+        "the cable pushed the gripper open (to 25 mm) and the nearer finger into the solid; "
+        "eased back to the sliding force before the pads sense",
+    )
+    past_solid_within_m: float = Field(
+        0.005,
+        ge=0,
+        description="keep the fingers at D for a step whose planned path brings the "
+        "planner's finger footprint this close to a solid",
+    )
+    press_force_n: float = Field(
+        12.0,
+        gt=0,
+        description="finger force limit at D while pressing into a clip: not squeezed, the "
+        "cable slips between the pads before it is pulled out of the clip; kept at D, the "
+        "free stretch springing back does not push the fingers open and slip out from "
+        "between them (at 2.2 N it did, and the clip missed it)",
     )
     grasp_clearance_m: float = Field(
         GRASP_CLEARANCE_M,

@@ -56,3 +56,8 @@ class PlanResult(Message):
     stuck_at_m: Vec3Array | None = None
     ascending: bool
     plan_ms: float = Field(ge=0)
+    clearance_m: float | None = Field(
+        None,
+        description="the smallest gap between the fingers (the planner's footprint) and any "
+        "solid along the path; None with no solid in reach",
+    )

@@ -11,10 +11,19 @@ from pathlib import Path
 import pytest
 
 from services.commands.route import route_once
+from services.recorder.drivers.mcap_read import iter_recorded
 from services.routing_supervisor.machine import WORLD_REASONS
+from services.routing_supervisor.settings import Settings as SupervisorSettings
 from shared import keys
 from shared.bus import ZenohBus
-from shared.messages import Empty, GripperCommand, Health, RoutingStatus, StopCommand
+from shared.messages import (
+    Empty,
+    GripperCommand,
+    Health,
+    RoutingEvent,
+    RoutingStatus,
+    StopCommand,
+)
 from shared.scene import load_scene, parse_scene
 
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
@@ -92,6 +101,52 @@ async def test_without_reshaping_configuration_iii_ends_stuck(tmp_path: Path) ->
     assert summary.outcome == "aborted"
     assert summary.reason.startswith("planner stuck")
     assert summary.collisions == 0
+
+
+@pytest.mark.timeout(420)
+async def test_past_the_post_in_configuration_iii_the_fingers_are_kept_at_d(
+    tmp_path: Path,
+) -> None:
+    """The field pulls the cable aside past the post: those steps keep the fingers at D with
+    the stronger force, the pads sense at the sliding force, and no finger touches the post
+    (at the sliding force the cable pushed the gripper open and a finger into the post)."""
+    scene = load_scene(REPO / "deploy" / "scenarios" / "config-3.yaml")
+    cell = "e2e-past"
+    summary, _ = await route_once(
+        scene, "field", timeout_s=300, cell=cell, env={"RECORDER_OUTPUT_DIR": str(tmp_path)}
+    )
+    assert summary.collisions == 0, summary.reason
+    fields = SupervisorSettings.model_fields
+    past, slide = fields["past_solid_force_n"].default, fields["slide_force_n"].default
+    (recording,) = await asyncio.to_thread(lambda: sorted(tmp_path.glob("*.mcap")))
+    wanted = [keys.topic("routing.event").key(cell), keys.topic("robot.cmd.gripper").key(cell)]
+    seen: list[str | float] = []  # the states entered ("past" for past a solid), force limits
+    for sample in iter_recorded(recording, wanted):
+        msg = sample.decode()
+        if isinstance(msg, GripperCommand):
+            seen.append(msg.max_force_n)
+        elif isinstance(msg, RoutingEvent) and msg.kind == "transition":
+            if msg.to_state == "moving" and msg.detail.startswith("past a solid"):
+                seen.append("past")
+            else:
+                seen.append(msg.to_state)
+    assert "past" in seen, "no step passed close to a solid"
+    for i, item in enumerate(seen):
+        if item == "past":
+            assert _force_on_entering(seen, i) == past
+        elif item == "sensing":
+            assert _force_on_entering(seen, i) == slide
+
+
+def _force_on_entering(seen: list[str | float], i: int) -> float | None:
+    """The force limit in effect once the state entered at `seen[i]` has sent its gripper
+    commands (those before the next transition)."""
+    force = next((f for f in reversed(seen[:i]) if isinstance(f, float)), None)
+    for item in seen[i + 1 :]:
+        if not isinstance(item, float):
+            break
+        force = item
+    return force
 
 
 @pytest.mark.timeout(420)
