@@ -8,6 +8,11 @@ grasp, run the scripted clipping skill (approach pose, insertion pose, no field)
 clip to the clipped set, reopen to D, and go on until c_{N−1} is clipped. It ends in
 exactly one of ROUTED or ABORTED with a reason, published as a `RouteSummary`.
 
+The fingers slide at D with the low `slide_force_n`, at which the pads sense; a step the
+planner reports passing close to a solid (`past_solid_within_m`), and the aligning after
+it, keep them at D with `past_solid_force_n`, or the cable pulled aside pushes the gripper
+open and the nearer finger into the solid (`at_d`).
+
 It never sends a motion computed from data older than `max_data_age_s`: when the robot
 state or the tactile frames are stale, or a service is missing, it HOLDs and resumes only
 on fresh data (or aborts after `hold_timeout_s`). Collisions and operator stops abort at
