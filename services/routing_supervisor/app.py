@@ -153,16 +153,17 @@ def _slid_m(positions_m: F64Array, quats_wxyz: F64Array) -> float:
     return max(chord, travelled_along_cable_m(positions_m, quats_wxyz), 0.0)
 
 
-def _trusted(local: LocalShape, touch: TouchParams) -> LocalShape:
+def _trusted(local: LocalShape, touch: TouchParams, kept: bool = False) -> LocalShape:
     """The local shape with γ limited to what one alignment may turn.
 
     γ comes from the front/rear pressure imbalance between the pads; it saturates at the
     model's bound when the image does not fit it (a cable squeezed deep into soft pads), and
     a wrong γ turns the fingers off the cable. A saturated γ is not used, and one alignment
-    turns by at most `_MAX_GAMMA_TURN_RAD`; the next sensing corrects the rest.
+    turns by at most `_MAX_GAMMA_TURN_RAD`; the next sensing corrects the rest. Nor is a γ
+    sensed with the fingers `kept` at D: its model assumes the constant sliding force.
     """
     gamma = local.gamma_rad
-    if abs(gamma) >= 0.9 * touch.gamma_max_rad:
+    if kept or abs(gamma) >= 0.9 * touch.gamma_max_rad:
         gamma = 0.0
     gamma = float(np.clip(gamma, -_MAX_GAMMA_TURN_RAD, _MAX_GAMMA_TURN_RAD))
     return dataclasses.replace(local, gamma_rad=gamma)
@@ -804,6 +805,14 @@ class Supervisor:
             await self.gripper(opening, self.s.slide_force_n)
         log.info("found D", extra={"opening_m": r.opening_d_m})
 
+    def _felt(self, r: Route, touch: TouchParams) -> TouchParams:
+        """The touch limits for a reading now: with the fingers kept at D past a solid, a
+        pad pressed by the cable pulled aside, up to the holding force, is not a pinch."""
+        if not r.near_solid:
+            return touch
+        force = self.s.past_solid_force_n
+        return dataclasses.replace(touch, max_pad_force_n=force, max_taxel_force_n=0.5 * force)
+
     @staticmethod
     def _check_touch(local: LocalShape) -> None:
         if local.status is TouchStatus.LOST:
@@ -835,15 +844,14 @@ class Supervisor:
             # since the pads see the cable's direction poorly near their edge.
             await self.at_d(r, keep=r.near_solid)
             await self.move([compensate_q(tcp, local.q_m)], speed, "align q")
-            await self.at_d(r, keep=False)
             frame = await self.new_frames(2)
             local = await asyncio.to_thread(
-                estimate_local_shape, frame.forces_n, r.opening_d_m, touch
+                estimate_local_shape, frame.forces_n, r.opening_d_m, self._felt(r, touch)
             )
             self._check_touch(local)
             state = await self.fresh(self.robot, "robot state")
             tcp = _pose(state)
-        tcp = align(tcp, _trusted(local, touch))
+        tcp = align(tcp, _trusted(local, touch, kept=r.near_solid))
         await self.at_d(r, keep=r.near_solid)
         await self.move([tcp], speed, "align")
         return tcp, (sensed if abs(sensed.q_m) > abs(local.q_m) else local)
@@ -852,10 +860,16 @@ class Supervisor:
         """Sense, align, estimate, plan, move; or clip once the grasp point is near."""
         scene = r.scene
         speed = scene.planner.motion.speed_limit_m_s
-        self.goto(S.SENSING)
-        await self.at_d(r, keep=False)
+        # Past a solid the pads sense with the fingers still kept at D: eased to the sliding
+        # force there, the gripper opened under the cable pulled aside, a finger into the
+        # solid or the cable out from between the fingers.
+        kept = r.near_solid
+        self.goto(S.SENSING, "fingers kept at D" if kept else "")
+        await self.at_d(r, keep=kept)
         frame = await self.new_frames(2)
-        local = await asyncio.to_thread(estimate_local_shape, frame.forces_n, r.opening_d_m, touch)
+        local = await asyncio.to_thread(
+            estimate_local_shape, frame.forces_n, r.opening_d_m, self._felt(r, touch)
+        )
         self._check_touch(local)
         clip = scene.clips[r.next_clip - 1]
         # The grasp point, before the next clip.
@@ -869,8 +883,10 @@ class Supervisor:
             return
         # A saturated γ, not trusted to turn the fingers by, still says the cable bends hard
         # here: Δχ takes it as large as one turn (as 0, it gave 8 cm steps off a bent cable).
-        trusted = _trusted(local, touch)
+        trusted = _trusted(local, touch, kept=kept)
         gamma = float(np.clip(local.gamma_rad, -_MAX_GAMMA_TURN_RAD, _MAX_GAMMA_TURN_RAD))
+        if kept:
+            gamma = _MAX_GAMMA_TURN_RAD  # not known: counted as one turn, as a saturated γ
         la = lookahead(trusted.alpha_rad, trusted.q_m, gamma, remaining, scene.planner.lookahead)
         r.lookahead_m = la.delta_chi_m
         r.step += 1
@@ -886,16 +902,19 @@ class Supervisor:
                 alpha_rad=local.alpha_rad, q_m=local.q_m, gamma_rad=local.gamma_rad
             )
             goals, clearance = await self.plan(r, tcp, la.delta_chi_m, local_msg)
-            # A step past a solid pulls the cable aside: until a step no longer does, the
-            # fingers are kept at D while they move (the aligning included), or the cable
-            # pushes the gripper open and the nearer finger into the solid.
-            r.near_solid = clearance is not None and clearance < self.s.past_solid_within_m
+            # A step past a solid pulls the cable aside: the fingers are kept at D for it,
+            # the sensing and aligning after it, and the step after (off the solid), or the
+            # cable pushes the gripper open and the nearer finger into the solid.
+            past = clearance is not None and clearance < self.s.past_solid_within_m
+            keep = past or r.near_solid
+            r.near_solid = past
         else:
             self.goto(S.PLANNING, f"Δχ {la.delta_chi_m * 1000:.1f} mm, local only")
             goals = [TcpPose(tcp.position_m + la.delta_chi_m * tcp.x_axis, tcp.quat_wxyz)]
             r.planned.append(np.array([tcp.position_m, goals[0].position_m]))
-        self.goto(S.MOVING, "past a solid: fingers kept at D" if r.near_solid else "")
-        await self.at_d(r, keep=r.near_solid)
+            keep = False
+        self.goto(S.MOVING, "past a solid: fingers kept at D" if keep else "")
+        await self.at_d(r, keep=keep)
         r.sbar_m += _slid_m(*await self.move(goals, speed, f"step {r.step}"))
 
     async def _clip(self, r: Route, tcp: TcpPose, remaining_m: float) -> None:

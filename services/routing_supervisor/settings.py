@@ -50,12 +50,12 @@ class Settings(ServiceSettings):
         12.0,
         gt=0,
         description="finger force limit at D for a step whose fingers pass within "
-        "past_solid_within_m of a solid: the step pulls the cable aside, and at the sliding force "
-        "the cable pushed the gripper open (to 25 mm) and the nearer finger into the solid; "
-        "eased back to the sliding force before the pads sense",
+        "past_solid_within_m of a solid, the sensing and aligning after it and the step "
+        "after that: the cable pulled aside pushed the gripper open at the sliding force (to "
+        "25 mm), the nearer finger into the solid or the cable out of the fingers",
     )
     past_solid_within_m: float = Field(
-        0.005,
+        0.008,
         ge=0,
         description="keep the fingers at D for a step whose planned path brings the "
         "planner's finger footprint this close to a solid",

@@ -107,9 +107,10 @@ async def test_without_reshaping_configuration_iii_ends_stuck(tmp_path: Path) ->
 async def test_past_the_post_in_configuration_iii_the_fingers_are_kept_at_d(
     tmp_path: Path,
 ) -> None:
-    """The field pulls the cable aside past the post: those steps keep the fingers at D with
-    the stronger force, the pads sense at the sliding force, and no finger touches the post
-    (at the sliding force the cable pushed the gripper open and a finger into the post)."""
+    """The field pulls the cable aside past the post: those steps, the sensing after them
+    and the step off the post keep the fingers at D with the stronger force, every other
+    step and sensing has the sliding force, and no finger touches the post (at the sliding
+    force the cable pushed the gripper open and a finger into the post)."""
     scene = load_scene(REPO / "deploy" / "scenarios" / "config-3.yaml")
     cell = "e2e-past"
     summary, _ = await route_once(
@@ -120,22 +121,21 @@ async def test_past_the_post_in_configuration_iii_the_fingers_are_kept_at_d(
     past, slide = fields["past_solid_force_n"].default, fields["slide_force_n"].default
     (recording,) = await asyncio.to_thread(lambda: sorted(tmp_path.glob("*.mcap")))
     wanted = [keys.topic("routing.event").key(cell), keys.topic("robot.cmd.gripper").key(cell)]
-    seen: list[str | float] = []  # the states entered ("past" for past a solid), force limits
+    seen: list[str | float] = []  # the states entered ("… kept": fingers kept at D), forces
     for sample in iter_recorded(recording, wanted):
         msg = sample.decode()
         if isinstance(msg, GripperCommand):
             seen.append(msg.max_force_n)
         elif isinstance(msg, RoutingEvent) and msg.kind == "transition":
-            if msg.to_state == "moving" and msg.detail.startswith("past a solid"):
-                seen.append("past")
-            else:
-                seen.append(msg.to_state)
-    assert "past" in seen, "no step passed close to a solid"
+            kept = "kept at D" in msg.detail
+            seen.append(f"{msg.to_state} kept" if kept else msg.to_state)
+    assert "moving kept" in seen, "no step passed close to a solid"
+    assert "sensing kept" in seen
     for i, item in enumerate(seen):
-        if item == "past":
-            assert _force_on_entering(seen, i) == past
-        elif item == "sensing":
-            assert _force_on_entering(seen, i) == slide
+        if item in ("moving kept", "sensing kept"):
+            assert _force_on_entering(seen, i) == past, (i, seen)
+        elif item in ("moving", "sensing"):
+            assert _force_on_entering(seen, i) == slide, (i, seen)
 
 
 def _force_on_entering(seen: list[str | float], i: int) -> float | None:
