@@ -16,9 +16,9 @@ into the clip: the TCP goes through
 4. `press 1` … `press n` (`sweep_passes` of them), then `centre`, with the fingers back
    at D (`loose`: no longer squeezing it, the cable slips between the pads below a clip's
    retention force, so once the clip has taken it the moves on cannot pull it out again;
-   squeezed, they did, in the simulated cell; the supervisor keeps the fingers at D with a
-   force limit well above what the cable pushes with, since at 2.2 N the free stretch
-   springing back pushed them open and slipped out from between them): on down to
+   squeezed, they did, in the simulated cell; the supervisor's force limit at D,
+   `press_force_n`, is above what the free stretch springing back pushes with, since at
+   2.2 N it pushed them open and slipped out from between them): on down to
    `press_depth_m` below the clip's height in a zig-zag across the clip's axis, ∓`sweep_m`
    to either side in turn, and back to the axis at the bottom. The TCP goes below the
    clip's height because the free stretch leaves the pads pitched up (they hold it between

@@ -61,12 +61,13 @@ class Settings(ServiceSettings):
         "planner's finger footprint this close to a solid",
     )
     press_force_n: float = Field(
-        12.0,
+        5.0,
         gt=0,
         description="finger force limit at D while pressing into a clip: not squeezed, the "
-        "cable slips between the pads before it is pulled out of the clip; kept at D, the "
-        "free stretch springing back does not push the fingers open and slip out from "
-        "between them (at 2.2 N it did, and the clip missed it)",
+        "cable slips between the pads before it is pulled out of the clip. At 2.2 N the "
+        "free stretch springing back pushed the fingers open and slipped out from between "
+        "them, and the clip missed it; at 12 N (the fingers held rigidly at D) the "
+        "stretch landed worse in Configuration I",
     )
     grasp_clearance_m: float = Field(
         GRASP_CLEARANCE_M,
