@@ -9,9 +9,9 @@ clip to the clipped set, reopen to D, and go on until c_{N−1} is clipped. It e
 exactly one of ROUTED or ABORTED with a reason, published as a `RouteSummary`.
 
 The fingers slide at D with the low `slide_force_n`, at which the pads sense; a step the
-planner reports passing close to a solid (`past_solid_within_m`), and the aligning after
-it, keep them at D with `past_solid_force_n`, or the cable pulled aside pushes the gripper
-open and the nearer finger into the solid (`at_d`).
+planner reports passing close to a solid (`past_solid_within_m`), the sensing and aligning
+after it and the step after that keep them at D with `past_solid_force_n`, or the cable
+pulled aside pushes the gripper open and the nearer finger into the solid (`at_d`).
 
 It never sends a motion computed from data older than `max_data_age_s`: when the robot
 state or the tactile frames are stale, or a service is missing, it HOLDs and resumes only
@@ -544,9 +544,8 @@ class Supervisor:
 
     async def at_d(self, r: Route, keep: bool) -> None:
         """The fingers at D: with the sliding force, or kept there with `past_solid_force_n`
-        for motions past a solid (the cable pulled aside pushes the gripper open at the
-        sliding force). The pads always sense at the sliding force. No command when the
-        fingers already are so."""
+        past a solid (the cable pulled aside pushes the gripper open at the sliding force).
+        No command when the fingers already are so."""
         force = self.s.past_solid_force_n if keep else self.s.slide_force_n
         if r.grip != (r.opening_d_m, force):
             await self.gripper(r.opening_d_m, force)
