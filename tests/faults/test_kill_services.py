@@ -49,6 +49,7 @@ from shared.messages import (
     SimRobotState,
 )
 from shared.scene import load_scene
+from shared.zenoh_config import client_config
 
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
@@ -116,13 +117,17 @@ class KillProbe:
     _armed_ns: int = 0
     _presence: Presence | None = None
     _sim: Subscription[SimRobotState] | None = None
+    _own_bus: ZenohBus | None = None
     _tasks: list[asyncio.Task[None]] = field(default_factory=list)
 
     async def arm(self, launcher: Launcher, bus: ZenohBus) -> None:
-        """`on_up` hook: subscribe, and learn the victim's pid."""
-        del launcher
+        """`on_up` hook: subscribe, and learn the victim's pid. The simulated robot's states
+        come on a session of the probe's own: `route_once` closes its session as soon as
+        the robot gateway reports the robot still, which can be before the simulated
+        robot's first still state has reached the probe (the stop was then missed)."""
         cell = self.cell
-        sim = bus.subscribe(
+        self._own_bus = await ZenohBus.open(client_config([launcher.endpoint]))
+        sim = self._own_bus.subscribe(
             keys.topic("sim.robot").key(cell), SimRobotState, latest_only=False, depth=100_000
         )
         motions = bus.subscribe(
@@ -226,6 +231,8 @@ class KillProbe:
             self._see_robot(state)
         for task in self._tasks:
             task.cancel()
+        if self._own_bus is not None:
+            self._own_bus.close()
 
     def motions_between(self, start_ns: int, end_ns: int | None) -> list[tuple[int, int]]:
         """Motion requests sent in [start, end) (end None: to the end)."""
