@@ -385,10 +385,21 @@ class Supervisor:
         return pending
 
     def abort_now(self, abort: Abort) -> None:
-        """Abort the running route from a watcher."""
+        """Abort the running route from a watcher.
+
+        The abort is kept as well as the route's task cancelled: a cancellation can be lost
+        (Python 3.11's `asyncio.wait_for` drops one that arrives in the turn of the loop its
+        result does), and `command` raises the kept abort before anything else is sent.
+        """
         if self.task is not None and not self.task.done() and self.pending_abort is None:
             self.pending_abort = abort
             self.task.cancel()
+
+    def raise_pending_abort(self) -> None:
+        """Raise (once) the abort a watcher asked for, if any."""
+        pending = self.take_pending_abort()
+        if pending is not None:
+            raise pending
 
     def halt(self, reason: str, motion_id: int | None = None) -> None:
         """Tell the robot gateway to stop now (only motion `motion_id`, if given)."""
@@ -401,12 +412,18 @@ class Supervisor:
     async def command(
         self, kind: str, msg: MotionRequest | GripperCommand, timeout_s: float
     ) -> MotionOutcome:
-        """Send a command and wait for its final outcome."""
+        """Send a command and wait for its final outcome.
+
+        Nothing is sent once a watcher has aborted the route, and an abort that lands while
+        the outcome is awaited ends the command with that abort.
+        """
+        self.raise_pending_abort()
         key = self.keys["robot.cmd.motion" if kind == "motion" else "robot.cmd.gripper"]
         self.ctx.bus.publish(key, msg)
         command_id = msg.motion_id if isinstance(msg, MotionRequest) else msg.command_id
         deadline = self.now() + timeout_s
         while True:
+            self.raise_pending_abort()
             left = deadline - self.now()
             if left <= 0:
                 self.halt(f"{kind} {command_id} timed out")
@@ -417,6 +434,10 @@ class Supervisor:
                 out = await asyncio.wait_for(self.outcomes.recv(), min(left, self.s.guard_period_s))
             except TimeoutError:
                 continue
+            except asyncio.CancelledError:
+                self.raise_pending_abort()
+                raise
+            self.raise_pending_abort()
             if out.command_id == command_id and out.kind == kind and out.status in _FINAL_COMMAND:
                 if out.status is not CommandStatus.COMPLETED:
                     # The gateway's outcome can arrive before the stop itself: an operator
