@@ -26,11 +26,14 @@ into the clip: the TCP goes through
    because where the free stretch lands across the clip is known to a few millimetres only
    (the pads' compliance lets it turn, and it bends back towards where it lay): a channel
    catches a cable pressed down into it and moved across its mouth, as when a person clips
-   a hose. The zig-zag is centred `sweep_bias_m` off the axis, away from the side the TCP
-   grasped the cable on: the free stretch springs back towards where it lay (by 2 to 8 mm
-   in the simulated cell), and the more so with the fingers loose. `centre` is back on the
-   axis, so that the fingers, opened, lift clear of the jaws either side. With
-   `sweep_passes` = 0, `insert` goes straight to the bottom.
+   a hose. The zig-zag, and the approach and insertion poses above it, are centred
+   `sweep_bias_m` off the axis, away from the side the TCP grasped the cable on: the free
+   stretch springs back towards where it lay (by 2 to 8 mm in the simulated cell), and the
+   more so with the fingers loose. (Inserted on the axis, the firmly held stretch came down
+   to the clip's height about 5 mm to the side it had lain on, outside the simulated clip's
+   4 mm, and the zig-zag after it dragged it on below the clip.) `centre` is back on
+   the axis, so that the fingers, opened, lift clear of the jaws either side. With
+   `sweep_passes` = 0, `insert` goes straight to the bottom, on the axis.
 
 Clipping orientation: x_E along the clip's axis (cos θ_i, sin θ_i, 0), so that the held
 stretch of cable lies in the clip; z_E straight up (the wrist above the fingertips,
@@ -156,14 +159,16 @@ def clipping_poses(
         return ClipStep(name, TcpPose.from_axes(position, x_axis, _UP), loose)
 
     bottom = point - p.press_depth_m * _UP
-    steps.append(at("approach", point + p.approach_height_m * _UP))
     if p.sweep_passes == 0:
+        steps.append(at("approach", point + p.approach_height_m * _UP))
         steps.append(at("insert", bottom))
         return tuple(steps)
-    steps.append(at("insert", point))
     across = np.cross(_UP, x_axis)
     lay = float((current.position_m - point) @ across)  # where the cable was grasped
     centre = 0.0 if abs(lay) < _SIDE_UNDECIDED else -math.copysign(p.sweep_bias_m, lay)
+    aim = point + centre * across
+    steps.append(at("approach", aim + p.approach_height_m * _UP))
+    steps.append(at("insert", aim))
     for k in range(1, p.sweep_passes + 1):
         side = centre + (-1.0 if k % 2 else 1.0) * p.sweep_m
         depth = p.press_depth_m * k / p.sweep_passes

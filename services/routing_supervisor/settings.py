@@ -88,8 +88,8 @@ class Settings(ServiceSettings):
     sweep_bias_m: float = Field(
         0.004,
         ge=0,
-        description="centre the zig-zag this far off the clip's axis, away from the side "
-        "the cable was grasped on (it springs back that way)",
+        description="bring the held stretch down and centre the zig-zag this far off the "
+        "clip's axis, away from the side the cable was grasped on (it springs back that way)",
     )
     clear_after_clip_m: float = Field(
         0.05,

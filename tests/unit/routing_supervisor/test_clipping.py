@@ -127,12 +127,16 @@ def test_the_zig_zag_is_centred_away_from_where_the_cable_lay() -> None:
     params = ClippingParams(grasp_before_m=0.024, sweep_m=0.008, sweep_passes=2, sweep_bias_m=0.004)
     grasped_left = level_pose((0.27, 0.125, 0.05), 0.0)  # 25 mm to +y of the clip's axis
     steps = {s.name: s.pose.position_m for s in clipping_poses(clip, grasped_left, params)}
+    # The held stretch is brought down beside the axis too, against its spring-back.
+    np.testing.assert_allclose(steps["approach"], [0.276, 0.1 - 0.004, 0.065], atol=1e-12)
+    np.testing.assert_allclose(steps["insert"], [0.276, 0.1 - 0.004, 0.05], atol=1e-12)
     np.testing.assert_allclose(steps["press 1"][:2], [0.276, 0.1 - 0.004 - 0.008], atol=1e-12)
     np.testing.assert_allclose(steps["press 2"][:2], [0.276, 0.1 - 0.004 + 0.008], atol=1e-12)
     np.testing.assert_allclose(steps["centre"][:2], [0.276, 0.1], atol=1e-12)  # on the axis
     grasped_right = level_pose((0.27, 0.075, 0.05), 0.0)
-    first = {s.name: s.pose for s in clipping_poses(clip, grasped_right, params)}["press 1"]
-    np.testing.assert_allclose(first.position_m[:2], [0.276, 0.1 + 0.004 - 0.008], atol=1e-12)
+    right = {s.name: s.pose.position_m for s in clipping_poses(clip, grasped_right, params)}
+    np.testing.assert_allclose(right["insert"][:2], [0.276, 0.1 + 0.004], atol=1e-12)
+    np.testing.assert_allclose(right["press 1"][:2], [0.276, 0.1 + 0.004 - 0.008], atol=1e-12)
 
 
 def test_the_grasp_point_keeps_the_fingers_front_edge_outside_the_clip() -> None:
