@@ -12,7 +12,8 @@ into the clip: the TCP goes through
 2. `approach`: `approach_height_m` above the insertion point, in the clipping orientation;
    the insertion point is p_i − grasp_before_m·x_E, so that the held stretch, running on
    along x_E, reaches the clip point after the `grasp_before_m` of cable between them;
-3. `insert`: down to the insertion point, at the clip's height;
+3. `insert`: down to the insertion point, at the clip's height (with a zig-zag, both this
+   and `approach` `sweep_bias_m` beside the clip's axis: see below);
 4. `press 1` … `press n` (`sweep_passes` of them), then `centre`, with the fingers back
    at D (`loose`: no longer squeezing it, the cable slips between the pads below a clip's
    retention force, so once the clip has taken it the moves on cannot pull it out again;
@@ -28,9 +29,9 @@ into the clip: the TCP goes through
    catches a cable pressed down into it and moved across its mouth, as when a person clips
    a hose. The zig-zag, and the approach and insertion poses above it, are centred
    `sweep_bias_m` off the axis, away from the side the TCP grasped the cable on: the free
-   stretch springs back towards where it lay (by 2 to 8 mm in the simulated cell), and the
+   stretch springs back towards where it lay (by 2 to 9 mm in the simulated cell), and the
    more so with the fingers loose. (Inserted on the axis, the firmly held stretch came down
-   to the clip's height about 5 mm to the side it had lain on, outside the simulated clip's
+   to the clip's height 4 to 9 mm to the side it had lain on, outside the simulated clip's
    4 mm, and the zig-zag after it dragged it on below the clip.) `centre` is back on
    the axis, so that the fingers, opened, lift clear of the jaws either side. With
    `sweep_passes` = 0, `insert` goes straight to the bottom, on the axis.
@@ -134,7 +135,8 @@ def clipping_x_axis(clip: Clip, current: TcpPose) -> F64Array:
 
 
 def insertion_point(clip: Clip, current: TcpPose, params: ClippingParams | None = None) -> F64Array:
-    """Where (3,) m the TCP inserts, at the clip's height: p_i − grasp_before_m·x_E."""
+    """The insertion point (3,) m on the clip's axis, at its height: p_i − grasp_before_m·x_E
+    (with a zig-zag the TCP inserts `sweep_bias_m` beside it)."""
     p = params if params is not None else ClippingParams()
     return np.array(clip.position_m, dtype=np.float64) - p.grasp_before_m * clipping_x_axis(
         clip, current
