@@ -12,7 +12,6 @@ import pytest
 
 from services.commands.route import route_once
 from services.recorder.drivers.mcap_read import iter_recorded
-from services.routing_supervisor.machine import WORLD_REASONS
 from services.routing_supervisor.settings import Settings as SupervisorSettings
 from shared import keys
 from shared.bus import ZenohBus
@@ -32,29 +31,25 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.timeout(420)
-async def test_the_default_scenario_routes_or_aborts_safely(tmp_path: Path) -> None:
-    """The default route, checked against the simulated truth.
+async def test_the_default_scenario_is_routed(tmp_path: Path) -> None:
+    """The default route, checked against the simulated truth: routed, clip 2 inserted and
+    holding the tube at the end, no collision, a finished recording.
 
-    It is routed in most runs but not all (timing changes what the pads feel, and ΔS from
-    the executed motions drifts against the clip's 4 mm capture window), so the test asks
-    what must hold every time: no collision, a definite outcome with a reason, the
-    supervisor's claims matching the simulated world, and a finished recording.
+    (Before the insertion came down beside the clip's axis this test also let the route
+    abort for a reason of the cable and the world; 16 of 16 `cableroute route` runs of the
+    default scenario at 3278615 were routed with the clip holding.)
     """
     scene = load_scene(REPO / "deploy" / "scenarios" / "default.yaml")
     summary, truth = await route_once(
         scene, "field", timeout_s=300, cell="e2e", env={"RECORDER_OUTPUT_DIR": str(tmp_path)}
     )
+    assert summary.outcome == "routed", summary.reason
+    assert summary.clips_inserted == (2,)
     assert summary.collisions == 0
     assert summary.steps >= 1
     assert summary.max_bending_strain > 0
     assert truth is not None
-    if summary.outcome == "routed":
-        assert summary.clips_inserted == (2,)
-        assert truth.captured == (True, True, True)  # the clip holds the hose at the end
-    else:
-        allowed = tuple(r.value for r in WORLD_REASONS)
-        assert summary.reason.startswith(allowed), summary.reason
-        assert set(summary.clips_inserted) <= {2}
+    assert truth.captured == (True, True, True)  # the clip holds the hose at the end
     recordings = await asyncio.to_thread(lambda: sorted(tmp_path.glob("*.mcap")))
     assert recordings
 
