@@ -492,7 +492,10 @@ class ZenohBus:
             timeout=timeout_s,
         )
         try:
-            got = await asyncio.wait_for(done, timeout_s + 1.0)
+            # asyncio.timeout, not wait_for: on Python 3.11 wait_for drops a cancellation
+            # that arrives in the turn of the loop the reply does.
+            async with asyncio.timeout(timeout_s + 1.0):
+                got = await done
         except TimeoutError:
             raise BusError(f"{key}: no reply within {timeout_s} s") from None
         answers = [r for r in got if isinstance(r, _Raw)]

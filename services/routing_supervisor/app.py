@@ -389,7 +389,8 @@ class Supervisor:
 
         The abort is kept as well as the route's task cancelled: a cancellation can be lost
         (Python 3.11's `asyncio.wait_for` drops one that arrives in the turn of the loop its
-        result does), and `command` raises the kept abort before anything else is sent.
+        result does; the supervisor and the bus wait with `asyncio.timeout` instead, but a
+        library may not), and `command` raises the kept abort before anything is sent.
         """
         if self.task is not None and not self.task.done() and self.pending_abort is None:
             self.pending_abort = abort
@@ -431,7 +432,10 @@ class Supervisor:
             if kind == "motion":
                 self.guard_motion(command_id)
             try:
-                out = await asyncio.wait_for(self.outcomes.recv(), min(left, self.s.guard_period_s))
+                # asyncio.timeout, not wait_for: on Python 3.11 wait_for drops a cancellation
+                # that arrives in the turn of the loop its result does.
+                async with asyncio.timeout(min(left, self.s.guard_period_s)):
+                    out = await self.outcomes.recv()
             except TimeoutError:
                 continue
             except asyncio.CancelledError:
