@@ -424,7 +424,6 @@ class Supervisor:
         command_id = msg.motion_id if isinstance(msg, MotionRequest) else msg.command_id
         deadline = self.now() + timeout_s
         while True:
-            self.raise_pending_abort()
             left = deadline - self.now()
             if left <= 0:
                 self.halt(f"{kind} {command_id} timed out")
@@ -441,7 +440,6 @@ class Supervisor:
             except asyncio.CancelledError:
                 self.raise_pending_abort()
                 raise
-            self.raise_pending_abort()
             if out.command_id == command_id and out.kind == kind and out.status in _FINAL_COMMAND:
                 if out.status is not CommandStatus.COMPLETED:
                     # The gateway's outcome can arrive before the stop itself: an operator
