@@ -23,7 +23,9 @@ import numpy as np
 
 from services.field_planner import Obstruction, build_field, plan_step
 from shared.curve import CableCurve
-from shared.params import FieldParams, GripperGeometry
+from shared.footprint import BodyStack
+from shared.gripper import GripperGeometry
+from shared.params import FieldParams
 
 COUNTS = (2, 10, 50)
 START = np.array([0.0, 0.0, 0.10])
@@ -72,7 +74,7 @@ def main() -> None:
         target = np.array([LOOKAHEAD_M, 0.0, 0.09])
 
         def build(o: list[Obstruction] = obs, t: np.ndarray = target) -> object:
-            return build_field(START, t, o, params, 0.01)
+            return build_field(START, t, o, params, BodyStack.disc(0.01))
 
         def one(o: list[Obstruction] = obs) -> object:
             return plan_step(START, IDENTITY, LOOKAHEAD_M, curve, o, params, gripper, tcp_arc_m=0.0)

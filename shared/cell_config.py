@@ -1,4 +1,5 @@
-"""The cell file (deploy/cells/*.yaml): which drivers, where the devices are, tool and workspace.
+"""The cell file (deploy/cells/*.yaml): which drivers, where the devices are, tool, gripper and
+workspace.
 
 Credentials never appear in the file: it names an environment variable (`password_env`) or
 a file (`password_file`, e.g. a systemd credential under $CREDENTIALS_DIRECTORY) that holds
@@ -9,6 +10,7 @@ because it is file I/O and chooses them (pure modules may not read files).
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 from typing import Literal
@@ -17,6 +19,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from shared.errors import ConfigError
+from shared.gripper import GripperGeometry
 
 
 class _Model(BaseModel):
@@ -79,7 +82,8 @@ class ToolFrame(_Model):
 
 
 class GripperConfig(_Model):
-    """The gripper's controller signals and what its fingers can do."""
+    """The gripper's controller signals, what its fingers may be commanded to, and its
+    geometry (`shared.gripper`: pads, fingers, palm and the parts up to the wrist)."""
 
     opening_command: str = "AO_GripOpening_mm"
     force_command: str = "AO_GripForce_N"
@@ -88,6 +92,16 @@ class GripperConfig(_Model):
     min_opening_m: float = Field(0.0, ge=0)
     max_opening_m: float = Field(0.05, gt=0)
     max_force_n: float = Field(20.0, gt=0)
+    geometry: GripperGeometry
+
+    @model_validator(mode="after")
+    def _within_stroke(self) -> GripperConfig:
+        if self.max_opening_m > self.geometry.max_opening_m:
+            raise ValueError(
+                f"max_opening_m ({self.max_opening_m}) exceeds the fingers' stroke "
+                f"geometry.max_opening_m ({self.geometry.max_opening_m})"
+            )
+        return self
 
 
 class RobotCell(_Model):
@@ -97,7 +111,7 @@ class RobotCell(_Model):
     rws: RwsConfig | None = None
     egm: EgmConfig | None = None
     tool: ToolFrame | None = None
-    gripper: GripperConfig = GripperConfig()
+    gripper: GripperConfig
     max_rotation_rad_s: float = Field(0.5, gt=0)
 
     @model_validator(mode="after")
@@ -106,6 +120,14 @@ class RobotCell(_Model):
             missing = [n for n in ("rws", "egm", "tool") if getattr(self, n) is None]
             if missing:
                 raise ValueError(f"driver abb needs {', '.join(missing)}")
+        if self.tool is not None:
+            flange_m = math.dist(self.tool.tcp_m, (0.0, 0.0, 0.0))
+            top = self.gripper.geometry.top_m
+            if top < flange_m:
+                raise ValueError(
+                    f"gripper.geometry.blocks end {top} m above the TCP, below the tool "
+                    f"flange ({flange_m} m, tool.tcp_m): describe the parts up to it"
+                )
         return self
 
 
@@ -145,6 +167,12 @@ class CellConfig(_Model):
     robot: RobotCell
     tactile: TactileCell
     workspace: Workspace
+
+
+def gripper_of(path: Path | None) -> GripperGeometry:
+    """The gripper of the cell file at `path`; without one, the simulated cell's
+    (`GripperGeometry()`, which deploy/cells/sim.yaml spells out)."""
+    return GripperGeometry() if path is None else load_cell(path).robot.gripper.geometry
 
 
 def load_cell(path: Path) -> CellConfig:

@@ -1,12 +1,13 @@
 """Tunable parameters of the method, with the paper's values as defaults (SI units).
 
 They live in the scene file's `planner` section and can be overridden per run; they travel
-inside plan and shape requests, so every service computes with the same numbers.
+inside plan and shape requests, so every service computes with the same numbers. The
+gripper's geometry is the cell's, not the scene's (`shared.gripper`, the cell file).
 """
 
 from __future__ import annotations
 
-import math
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -78,28 +79,6 @@ class MotionParams(_Frozen):
     max_steps: int = Field(200, ge=1, description="step budget of a whole route")
 
 
-class GripperGeometry(_Frozen):
-    """The parallel gripper's fingers and pads."""
-
-    finger_width_m: float = Field(0.02, gt=0, description="finger extent along x of {E}")
-    finger_thickness_m: float = Field(0.006, gt=0, description="finger extent along y of {E}")
-    pad_thickness_m: float = Field(0.003, gt=0, description="pad extent along y of {E}")
-    pad_length_m: float = Field(0.02, gt=0, description="pad extent along x of {E}")
-    pad_height_m: float = Field(0.016, gt=0, description="pad extent along z of {E}")
-    max_opening_m: float = Field(0.05, gt=0)
-    slide_opening_m: float = Field(
-        0.01, gt=0, description="the widest opening while sliding along the cable (D and more)"
-    )
-
-    @property
-    def reach_m(self) -> float:
-        """How far the fingers reach from the TCP's axis, seen from above, while sliding: the
-        corner of a finger (half its width along x; half the opening, the pad and the finger
-        across). The planner keeps every solid at least this far from the TCP."""
-        across = 0.5 * self.slide_opening_m + self.pad_thickness_m + self.finger_thickness_m
-        return float(math.hypot(0.5 * self.finger_width_m, across))
-
-
 class PlannerParams(_Frozen):
     """Everything tunable, grouped as in the paper."""
 
@@ -107,4 +86,13 @@ class PlannerParams(_Frozen):
     lookahead: LookaheadParams = LookaheadParams()
     field: FieldParams = FieldParams()
     motion: MotionParams = MotionParams()
-    gripper: GripperGeometry = GripperGeometry()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_gripper(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "gripper" in data:
+            raise ValueError(
+                "gripper: the gripper's geometry is the cell file's (robot.gripper.geometry), "
+                "not the scene's"
+            )
+        return data

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from shared.gripper import GripperGeometry
 from shared.messages import (
     CableShape,
     CollisionEvent,
@@ -41,7 +42,7 @@ from shared.messages import (
     TactileRaw,
 )
 from shared.messages.robot import CommandStatus, MotionStatus
-from shared.params import FieldParams, GripperGeometry
+from shared.params import FieldParams
 from shared.scene import Scene, parse_scene
 
 PAPER_CABLE = {

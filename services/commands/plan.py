@@ -1,13 +1,15 @@
 """`cableroute plan`: one planning step of paper Section V from the command line.
 
 cableroute plan SCENE.yaml --clipped 1,5 --tcp X Y Z QW QX QY QZ --tcp-arc S
-    --lookahead-m D [planner overrides] [--json OUT.json] [--plot OUT.png]
+    --lookahead-m D [--cell CELL.yaml] [planner overrides] [--json OUT.json] [--plot OUT.png]
 
 The TCP is taken as already aligned with the cable; D is Δχ. The command first estimates
 the global shape S_F (`services.shape_estimator`; --clipped lists the clips holding the
 cable, 1-based as users see them, with the first and the last; S is the TCP's arc length
-from the last clip passed), then plans with the scene's clips and obstacles. `--no-shape`
-skips the estimate and plans towards O_L only.
+from the last clip passed), then plans with the scene's clips and obstacles and the cell's
+gripper (--cell: a cell file; default the simulated cell's gripper). `--no-shape` skips the
+estimate and plans towards O_L only. The plot draws every solid grown by each gripper body
+that meets it.
 
 Exit status: 0 when O_T was reached, 1 when the planner ended without reaching it
 (no_progress, max_steps), 2 for bad input.
@@ -25,7 +27,9 @@ from typing import TYPE_CHECKING, Any
 
 from pydantic import ValidationError
 
+from shared.cell_config import gripper_of
 from shared.errors import ConfigError, SceneError
+from shared.gripper import GripperGeometry
 from shared.params import FieldParams
 from shared.scene import Scene, load_scene
 
@@ -76,6 +80,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--lookahead-m", type=float, required=True, metavar="D", help="Δχ (m)")
     p.add_argument(
+        "--cell",
+        type=Path,
+        metavar="CELL.yaml",
+        help="cell file whose gripper to plan with (default: the simulated cell's)",
+    )
+    p.add_argument(
         "--no-shape",
         action="store_true",
         help="skip the global shape estimate: plan towards O_L only",
@@ -98,8 +108,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(func=run)
 
 
-def field_params(scene: Scene, args: argparse.Namespace) -> FieldParams:
-    """The scene's FieldParams with the command-line overrides, validated."""
+def field_params(
+    scene: Scene, args: argparse.Namespace, gripper: GripperGeometry | None = None
+) -> FieldParams:
+    """The scene's FieldParams with the command-line overrides, validated against the
+    gripper (default the simulated cell's): every d_h must exceed its solid's radius plus
+    the fingers' reach."""
     from services.field_planner import obstructions_of
 
     values = scene.planner.field.model_dump()
@@ -113,14 +127,14 @@ def field_params(scene: Scene, args: argparse.Namespace) -> FieldParams:
         params = FieldParams.model_validate(values)
     except ValidationError as exc:
         raise ConfigError(f"planner overrides: {exc}") from None
-    half_width = scene.planner.gripper.reach_m
+    reach = (gripper or GripperGeometry()).reach_m
     for i, ob in enumerate(obstructions_of(scene)):
         d_h = ob.falloff_or(params.falloff_m)
-        if d_h <= ob.radius_m + half_width:
+        if d_h <= ob.radius_m + reach:
             raise ConfigError(
                 f"falloff {d_h} m must exceed the radius {ob.radius_m} m of "
-                f"obstruction {i + 1} (clips first, then obstacles) plus half the finger "
-                f"width {half_width} m"
+                f"obstruction {i + 1} (clips first, then obstacles) plus the fingers' "
+                f"reach {reach:.4f} m"
             )
     return params
 
@@ -145,6 +159,7 @@ def estimate_curve(
     position_m: list[float],
     orientation_wxyz: list[float],
     tcp_arc_m: float | None,
+    gripper: GripperGeometry | None = None,
 ) -> tuple[CableCurve, float]:
     """S_F from the shape estimator, and the TCP's arc length on it (from the cable's start).
 
@@ -160,6 +175,7 @@ def estimate_curve(
         position_m=np.array(position_m),
         orientation_wxyz=np.array(orientation_wxyz),
         arc_from_last_clip_m=tcp_arc_m,
+        held_length_m=(gripper or GripperGeometry()).pad_length_m,
     )
     try:
         shape = estimate_shape(scene, clipped, hold, scene.planner.shape, solver="fast")
@@ -207,7 +223,8 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         scene = load_scene(args.scene)
-        params = field_params(scene, args)
+        gripper = gripper_of(args.cell)
+        params = field_params(scene, args, gripper)
         clipped = parse_clipped(args.clipped, len(scene.clips))
     except (SceneError, ConfigError) as exc:
         sys.stderr.write(f"cableroute plan: {exc}\n")
@@ -217,7 +234,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_shape:
         start = time.perf_counter()
         try:
-            curve, curve_arc = estimate_curve(scene, clipped, position, orientation, args.tcp_arc)
+            curve, curve_arc = estimate_curve(
+                scene, clipped, position, orientation, args.tcp_arc, gripper
+            )
         except ConfigError as exc:
             sys.stderr.write(f"cableroute plan: {exc}\n")
             return 2
@@ -231,7 +250,7 @@ def run(args: argparse.Namespace) -> int:
             curve,
             obstructions_of(scene),
             params,
-            scene.planner.gripper,
+            gripper,
             tcp_arc_m=curve_arc,
         )
     except ValueError as exc:

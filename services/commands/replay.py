@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import dataclasses
 import math
 import sys
 import time
@@ -174,6 +175,8 @@ def rerun_shape_estimator(path: Path) -> tuple[list[ShapeDifference], int, int]:
         tcp = None
         if req.tcp is not None and req.tcp_arc_m is not None:
             tcp = TcpHold(req.tcp.position_m, req.tcp.orientation_wxyz, req.tcp_arc_m)
+            if req.tcp_held_length_m is not None:
+                tcp = dataclasses.replace(tcp, held_length_m=req.tcp_held_length_m)
         try:
             est = estimate_shape(
                 req.scene, req.clipped, tcp, req.scene.planner.shape, req.solver, req.warm_start_m

@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from shared.errors import DriverError, SceneError
+from shared.cell_config import gripper_of
+from shared.errors import ConfigError, DriverError, SceneError
 from shared.scene import Scene, load_scene
 
 if TYPE_CHECKING:
@@ -57,6 +58,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--edges", type=int, default=80, help="hose edges (default 80)")
     p.add_argument("--snapshot", type=Path, default=None, help="write an offscreen PNG")
     p.add_argument("--view", action="store_true", help="open MuJoCo's viewer")
+    p.add_argument(
+        "--cell", type=Path, help="cell file whose gripper to build (default: the simulated one)"
+    )
     p.set_defaults(func=run)
 
 
@@ -76,14 +80,15 @@ def run(args: argparse.Namespace) -> int:
     backend = _pick_gl_backend(tried) if args.snapshot is not None else None
     try:
         scene = load_scene(args.scene)
-    except SceneError as exc:
+        gripper = gripper_of(args.cell)
+    except (SceneError, ConfigError) as exc:
         sys.stderr.write(f"cableroute sim: {exc}\n")
         return 2
     from services.sim_cell.world import SimWorld
 
     cpu0 = time.process_time()
     try:
-        world = SimWorld(scene, scene.planner.gripper, rng=None, n_edges=args.edges, settle_s=0.0)
+        world = SimWorld(scene, gripper, rng=None, n_edges=args.edges, settle_s=0.0)
         took_s = world.settle(args.settle_s)
     except (DriverError, ValueError) as exc:
         sys.stderr.write(f"cableroute sim: {exc}\n")

@@ -9,6 +9,16 @@ during the step, min(z_E, z_OT): the paper's z_E when climbing, and, when descen
 height the TCP ends at, so that a solid the TCP would sink next to is not missed. The
 mirror plane stays z = z_E, as in the paper.
 
+The whole gripper (`shared.footprint`, method.md "The whole gripper"): the rules are judged
+for every body of the stack at its own height. A solid's bump has the height H_h of the
+solid above the gripper's lowest point and the grown core r_c = max_b (r_b + ρ_b) over the
+bodies it meets (the palm's reach for a solid taller than the palm's bottom, the fingers'
+below it). The falloff d_h is the scene's for the lowest body (the fingers) and is measured
+from the grown core: a taller body that reaches e = r_c − (r_f + ρ_fingers) farther round
+the solid moves the whole profile out by e, d_h' = d_h + e, so the ring keeps the width
+d_h − r_f − ρ_fingers the scene chose (docs/gripper-in-the-field.md). A point gripper
+(`BodyStack.disc()`) is the paper's field.
+
 The TCP's height along the path is not P itself: the bumps are a device to steer the
 horizontal motion, and following them up (or, mirrored, down into pits) would drive the
 gripper into the table or the cable off its clips. The TCP height follows the attractive
@@ -26,9 +36,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from services.field_planner.attractive import AttractiveField, attractive_field, mu_rule
-from services.field_planner.repulsive import Bumps, Obstruction, solid_above
+from services.field_planner.repulsive import Bumps, Obstruction
 from services.field_planner.reshape import BoolArray, motion_direction, reshape
 from shared.arrays import F64Array
+from shared.footprint import BodyStack, grow
 from shared.params import FieldParams
 
 
@@ -36,8 +47,10 @@ from shared.params import FieldParams
 class PotentialField:
     """P over the horizontal plane; every method takes (..., 2) or (..., 3) points in m.
 
-    `active` (len(obstructions),) marks the solids with a bump (rules A/B); `sections_m`
-    and `reshaped` (one per active bump) are their r_f and whether they were reshaped.
+    `active` (len(obstructions),) marks the solids with a bump (rules A/B for some body);
+    `sections_m` and `reshaped` (one per active bump) are their r_f and whether they were
+    reshaped; `body_cores_m` (one row per active bump, one column per body of `gripper`)
+    is each body's r_b + ρ_b (NaN where the body passes above the solid).
     """
 
     attractive: AttractiveField
@@ -48,6 +61,8 @@ class PotentialField:
     active: BoolArray
     sections_m: F64Array
     reshaped: BoolArray
+    gripper: BodyStack
+    body_cores_m: F64Array
 
     @property
     def ascending(self) -> bool:
@@ -113,52 +128,57 @@ def build_field(
     target_m: F64Array,
     obstructions: Sequence[Obstruction],
     params: FieldParams,
-    half_width_m: float = 0.0,
+    gripper: BodyStack | None = None,
     heading_xy: F64Array | None = None,
 ) -> PotentialField:
     """P for TCP p_E (3,), stationary point O_T (3,) before the μ rule, and the obstructions.
 
-    `half_width_m` is half the finger width w/2, by which every solid is grown;
+    `gripper` is the body stack every solid is grown by (default: a point at the TCP);
     `heading_xy` (2,) gives φ when O_T lies straight above or below p_E (default +x).
+    Raises ValueError when a falloff d_h does not exceed its solid's radius plus the reach
+    of the gripper's lowest body.
     """
-    if not (np.isfinite(half_width_m) and half_width_m >= 0):
-        raise ValueError(f"half_width_m must be finite and >= 0, got {half_width_m}")
+    stack = BodyStack.disc() if gripper is None else gripper
     p_e = _finite3(tcp_position_m, "tcp_position_m")
     o_t = _finite3(target_m, "target_m").copy()
     o_t[2] = mu_rule(float(o_t[2]), float(p_e[2]), params.mu_m)
     attraction = attractive_field(p_e, o_t)
     obs = tuple(obstructions)
     falloffs = np.array([ob.falloff_or(params.falloff_m) for ob in obs], dtype=np.float64)
+    low = stack.lowest
+    low_reach = float(stack.reaches_m[low])
     for i, ob in enumerate(obs):
-        if falloffs[i] <= ob.radius_m + half_width_m:
+        if falloffs[i] <= ob.radius_m + low_reach:
             raise ValueError(
                 f"falloff_m ({falloffs[i]} m{'' if ob.falloff_m is None else ', its own'}) "
-                f"of obstruction {i} must exceed its radius ({ob.radius_m} m) plus half the "
-                f"finger width ({half_width_m} m)"
+                f"of obstruction {i} must exceed its radius ({ob.radius_m} m) plus the reach "
+                f"of the gripper's {stack.names[low]} ({low_reach} m)"
             )
     tops = np.array([ob.top_m for ob in obs], dtype=np.float64).reshape(-1, 3)
     radii = np.array([ob.radius_m for ob in obs], dtype=np.float64)
-    height, section = solid_above(tops, radii, min(float(p_e[2]), float(o_t[2])))
-    active = height > 0.0
+    growth = grow(tops, radii, min(float(p_e[2]), float(o_t[2])), stack)
+    active = growth.active
+    falloff = falloffs + growth.extra_m  # d_h measured from the grown core (module docstring)
     centres = tops[active, :2]
     phi = motion_direction(
         p_e, o_t, np.array([1.0, 0.0]) if heading_xy is None else np.asarray(heading_xy)
     )
+    section = growth.sections_m[active]
     shaped = reshape(
         centres,
         tops[active],
-        section[active],
+        section,
         p_e,
         o_t,
-        falloffs[active],
+        falloff[active],
         params.gamma_min_m,
         params.reshape,
     )
     bumps = Bumps(
         centres_xy_m=centres,
-        heights_m=params.repulsive_gain * height[active],
-        cores_m=section[active] + half_width_m,
-        falloffs_m=falloffs[active],
+        heights_m=params.repulsive_gain * growth.heights_m[active],
+        cores_m=growth.cores_m[active],
+        falloffs_m=falloff[active],
         major=phi,
         stretch=shaped.stretch,
     )
@@ -169,8 +189,10 @@ def build_field(
         target_m=o_t,
         obstructions=obs,
         active=active,
-        sections_m=section[active],
+        sections_m=section,
         reshaped=shaped.reshaped,
+        gripper=stack,
+        body_cores_m=growth.body_cores_m[active],
     )
 
 

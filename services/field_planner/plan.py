@@ -6,10 +6,13 @@ rules A/B/C, reshaping and mirroring (`field`), the fixed-step gradient planner
 (`planner`), the path's heights (`PotentialField.path_height`), the cubic fit and the goal
 poses with the Slerp from Q_E to Q_G (`path`).
 
-The gripper's finger width grows every solid by w/2 in the field (`repulsive.py`) and
-sets the clearance reported with the result (`clearance.py`); a TCP that starts inside a
-grown solid (right after clipping, say) is pushed out of it, and the clearance is then
-negative at the start of the path.
+The whole gripper (pads and fingers at the sliding opening, palm, housing, wrist:
+`shared.gripper.GripperGeometry.stack`) grows every solid in the field by the reach of the
+bodies that meet it (`field.py`), and every body's gap to every solid sets the clearance
+reported with the result (`clearance.py`); a TCP that starts inside a grown solid (right
+after clipping, say) is pushed out of it, and the clearance is then negative at the start
+of the path. Where the cable runs closer to a tall solid than the palm reaches, O_T moves
+out of the palm's core and the TCP pushes the cable aside (docs/gripper-in-the-field.md).
 
 Which planner points are fitted: when O_T is reached, the points from p_E with the last one
 moved onto O_T (it is within the tolerance), so the path ends at the target; otherwise the
@@ -37,7 +40,8 @@ from services.field_planner.repulsive import Obstruction
 from services.field_planner.target import find_target, out_of_cores
 from shared.arrays import F64Array
 from shared.curve import CableCurve
-from shared.params import FieldParams, GripperGeometry
+from shared.gripper import GripperGeometry
+from shared.params import FieldParams
 from shared.scene import Clip, Scene
 
 __all__ = [
@@ -131,7 +135,7 @@ def plan_step(
     grasp point before a clip lies inside that region, short of the clip's body, and the
     region's ring is a local minimum the planner stops in, short of it (Configuration I
     with d_h ≥ 7 cm). Raises ValueError for non-finite input, a zero quaternion, Δχ ≤ 0, or
-    a falloff d_h not larger than an obstruction's r + w/2.
+    a falloff d_h not larger than an obstruction's r plus the fingers' reach.
     """
     p_e = np.asarray(tcp_position_m, dtype=np.float64)
     q_e = np.asarray(tcp_orientation_wxyz, dtype=np.float64)
@@ -153,12 +157,12 @@ def plan_step(
         for a in approached
         if np.linalg.norm(o_t_xy - a.top_m[:2]) > a.falloff_or(params.falloff_m)
     ]
-    half_width = gripper.reach_m
+    bodies = gripper.stack()
     # The field's cores are 1 mm wider than the clearance the result must keep: the fixed
     # 4 mm steps can graze a core's edge by a fraction of a millimetre.
-    core_extra = half_width + _CORE_MARGIN_M
-    reachable = out_of_cores(target.target_m, p_e, obstructions, core_extra)
-    pf = build_field(p_e, reachable, obstructions, params, core_extra, heading_xy=x_e[:2])
+    grown = bodies.widened(_CORE_MARGIN_M)
+    reachable = out_of_cores(target.target_m, p_e, obstructions, grown)
+    pf = build_field(p_e, reachable, obstructions, params, grown, heading_xy=x_e[:2])
     o_t = pf.target_m
     raw = walk(
         pf,
@@ -176,8 +180,8 @@ def plan_step(
     else:
         to_fit = steps[: raw.closest_index + 1]
     fitted = fit_path(to_fit, max_deviation_m=params.step_m)
-    if min_gap_m(fitted.points_m, pf.obstructions, half_width) < min(
-        0.0, min_gap_m(to_fit, pf.obstructions, half_width)
+    if min_gap_m(fitted.points_m, pf.obstructions, bodies) < min(
+        0.0, min_gap_m(to_fit, pf.obstructions, bodies)
     ):
         # The smooth fit (within a step of the points) cut into a grown solid the planner's
         # own points kept out of: move through the points themselves.
@@ -209,6 +213,6 @@ def plan_step(
         n_steps=len(steps) - 1,
         global_at_curve_end=target.global_at_curve_end,
         path_fit=fitted.fit,
-        clearance_m=min_gap_m(fitted.points_m, pf.obstructions, half_width),
+        clearance_m=min_gap_m(fitted.points_m, pf.obstructions, bodies),
         field=pf,
     )

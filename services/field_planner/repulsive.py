@@ -14,11 +14,12 @@ r_f (its section at z_E) carrying a solid of height H_h:
 
 So in every case H_h = max(z_h + r_h − z_E, 0): the height of the solid above the TCP.
 
-The TCP is a point but the fingers reach w/2 (half the finger width) to either side, so
-the field keeps the TCP out of the solid grown by w/2: the core radius is r_c = r_f + w/2
-(the configuration-space obstacle; w = 0 gives the bare solid). The falloff distance d_h
-must exceed r_c. Each solid may have its own d_h (the paper indexes it by h: a tall
-fixture may want a wider region than a clip); without one it takes the field's.
+The TCP is a point but the gripper is not: the field keeps the TCP out of the solid grown
+by the reach of every gripper body that meets it, the core r_c = max_b (r_b + ρ_b)
+(`shared.footprint`: the configuration-space obstacle; a point gripper gives the bare
+section r_f). The falloff distance d_h must exceed r_c (`field.build_field` measures it
+from there). Each solid may have its own d_h (the paper indexes it by h: a tall fixture
+may want a wider region than a clip); without one it takes the field's.
 
 The bump R_h is H_h (times `repulsive_gain`) times a profile g:
 
@@ -35,7 +36,7 @@ gradient is continuous. κ = `DOME` = 0.2.
 m is 1 for a round bump. A reshaped one (`reshape.py`) comes with k = Γ_1/Γ_2 ≥ 1, Γ_1 =
 2·d_h: its repulsive region's outline is to be an oval of half-axes d_h along φ (the unit
 direction from the TCP to O_T) and Γ_2/2 = d_h/k across it. The core itself stays round:
-it is the solid grown by w/2, and squeezing it would let the fingers into it. So only the
+it is the solid grown by the gripper, and squeezing it would let the gripper into it. So only the
 ring is thinned, and never below a tenth of its width (`MIN_RING`): the outline across φ
 is o = max(d_h/k, r_c + MIN_RING·(d_h − r_c)), and the ring's own stretch is
 k_r = (d_h − r_c)/(o − r_c) ≥ 1. Then m = |(u·φ, k_r·u·φ⊥)|/|u|, u = (x, y) − p_h: the
@@ -106,7 +107,7 @@ def solid_above(tops_m: F64Array, radii_m: F64Array, z_e_m: float) -> tuple[F64A
 class Bumps:
     """The active repulsive bumps (rules A/B; rule-C solids are left out), in arrays.
 
-    centres_xy_m (M, 2), heights_m (M,) = gain·H_h, cores_m (M,) = r_c = r_f + w/2,
+    centres_xy_m (M, 2), heights_m (M,) = gain·H_h, cores_m (M,) = r_c (the grown core),
     falloffs_m (M,) = d_h, major (2,) = φ, stretch (M,) = k = Γ_1/Γ_2 ≥ 1 (1 = round).
     """
 

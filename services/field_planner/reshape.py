@@ -16,8 +16,8 @@ widens across φ), |p_E − p_h| the 3-D distance to the top point. The stretch 
 k = Γ_1h/Γ_2h ≥ 1, and the repulsive region's outline becomes an oval of half-axes d_h
 along φ and Γ_2h/2 across it.
 
-What is never squeezed. The solid's section r_f, grown by half the finger width into the
-core r_c (`repulsive.py`), stays round: squeezing it would let the fingers into the solid.
+What is never squeezed. The solid's section r_f, grown by the gripper's reach into the
+core r_c (`repulsive.py`), stays round: squeezing it would let the gripper into the solid.
 Here Γ_2h/2 is kept ≥ r_f; `repulsive.Bumps` keeps the outline across φ at least a tenth
 of the ring's width outside the core, so only the falloff ring is thinned. A valley opens
 between two obstacles once their outlines across φ fall below half their distance, and the

@@ -6,12 +6,14 @@
   O_G is the end of S_F and `Target.global_at_curve_end` says so.
 - O_T = (W_L·O_L + W_G·O_G)/(W_L + W_G). Without a global shape (curve None), O_T = O_L
   whatever the weights. The μ rule is applied later, by the field (`attractive.mu_rule`).
-- `out_of_cores`: where the cable runs within a finger's reach of a solid, O_T on it lies
+- `out_of_cores`: where the cable runs within the gripper's reach of a solid (the fingers'
+  for a low solid, the palm's for one taller than the palm's bottom), O_T on it lies
   inside that solid's grown core, where the TCP may never be; the planner would stop at the
-  edge of the core, short of a target it cannot reach, and report no progress. O_T is moved
-  straight out of the core, to its edge, instead: the fingers go as near the cable's
-  predicted point as they may and pull the cable away from the solid (method.md leaves
-  the case open; the paper's Configuration I has the cable enter a clip's region).
+  edge of the core, short of a target it cannot reach, and report no progress. O_T is
+  moved straight out of the core, to its edge, instead: the gripper goes as near the
+  cable's predicted point as it may and pushes the cable aside, away from the solid
+  (method.md leaves the case open; the paper's Configuration I has the cable enter a
+  clip's region; docs/gripper-in-the-field.md).
 """
 
 from __future__ import annotations
@@ -21,9 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from services.field_planner.repulsive import Obstruction, solid_above
+from services.field_planner.repulsive import Obstruction
 from shared.arrays import F64Array
 from shared.curve import CableCurve
+from shared.footprint import BodyStack, grow
 
 _OUT_OF_CORE_PASSES = 8
 
@@ -73,13 +76,13 @@ def out_of_cores(
     target_m: F64Array,
     tcp_position_m: F64Array,
     obstructions: Sequence[Obstruction],
-    core_extra_m: float,
+    gripper: BodyStack,
 ) -> F64Array:
     """O_T (3,) moved horizontally out of every solid's grown core, to its edge.
 
-    A core is the section r_f of the solid's part above the lower of the TCP's and the
-    target's heights (rules A/B/C, as the field decides them) grown by `core_extra_m` (the
-    fingers' reach and the field's margin). O_T is pushed radially away from the solid's
+    A core is the solid grown by every body of `gripper` that meets it at the lower of the
+    TCP's and the target's heights (`shared.footprint.grow`, as the field decides it; the
+    reaches include the field's margin). O_T is pushed radially away from the solid's
     axis (away from the TCP if it sits on the axis); a push out of one core can land in
     another, so this repeats a few times; a target that stays inside (between overlapping
     cores) is returned where the last push left it, and the planner reports no progress
@@ -91,8 +94,7 @@ def out_of_cores(
     p_e = np.asarray(tcp_position_m, dtype=np.float64)
     tops = np.array([ob.top_m for ob in obstructions])
     radii = np.array([ob.radius_m for ob in obstructions])
-    _, section = solid_above(tops, radii, min(float(p_e[2]), float(o_t[2])))
-    cores = np.where(section > 0.0, section + core_extra_m, 0.0)
+    cores = grow(tops, radii, min(float(p_e[2]), float(o_t[2])), gripper).cores_m
     for _ in range(_OUT_OF_CORE_PASSES):
         offsets = o_t[None, :2] - tops[:, :2]
         dist = np.linalg.norm(offsets, axis=1)

@@ -56,6 +56,7 @@ from services.routing_supervisor.waypoints import densify
 from shared import keys
 from shared.arrays import F64Array
 from shared.bus import Subscription
+from shared.cell_config import gripper_of
 from shared.curve import CableCurve
 from shared.errors import BusError, RequestError
 from shared.messages import (
@@ -190,6 +191,7 @@ class Supervisor:
     def __init__(self, ctx: ServiceContext, settings: Settings) -> None:
         self.ctx = ctx
         self.s = settings
+        self.geometry = gripper_of(settings.cell_file)  # the cell file's gripper (or the sim's)
         cell = settings.cell
         bus = ctx.bus
         self.cell = cell
@@ -588,6 +590,7 @@ class Supervisor:
             clipped=tuple(sorted({*r.clipped, *also_clipped})),
             tcp=None if tcp is None else Pose.of(tcp.position_m, tcp.quat_wxyz),
             tcp_arc_m=None if tcp is None else r.sbar_m,
+            tcp_held_length_m=None if tcp is None else self.geometry.pad_length_m,
             warm_start_m=r.nodes_m,  # the previous estimate: a few Newton steps, not twenty
         )
         key = keys.query("shape.request").key(self.cell)
@@ -681,7 +684,7 @@ class Supervisor:
             local=local,
             shape_nodes_m=r.nodes_m,
             field=r.scene.planner.field,
-            gripper=r.scene.planner.gripper,
+            gripper=self.geometry,
             approach_clip=r.next_clip,
         )
         try:
@@ -693,7 +696,7 @@ class Supervisor:
         r.compute_s += time.perf_counter() - t0
         end = result.goal_positions_m[-1] if len(result.goal_positions_m) else None
         if result.outcome != "reached" and near_enough(
-            result.target_m, tcp.position_m, end, r.scene, r.next_clip
+            result.target_m, tcp.position_m, end, r.scene, self.geometry, r.next_clip
         ):
             log.info(
                 "the field's minimum lies short of O_T: moving there",
@@ -813,7 +816,7 @@ class Supervisor:
         """Close in small steps until the pads feel the cable: that opening is D."""
         self.goto(S.CLOSING)
         await self.gripper(self.s.closing_start_m, self.s.slide_force_n)
-        params = ClosingParams(max_opening_m=r.scene.planner.gripper.max_opening_m, touch=touch)
+        params = ClosingParams(max_opening_m=self.geometry.max_opening_m, touch=touch)
         opening = self.s.closing_start_m
         while True:
             frame = await self.new_frames(3)
@@ -848,7 +851,7 @@ class Supervisor:
     def _grasp_before_m(self, r: Route) -> float:
         """Arc from the grasp point to the next clip (`clipping.grasp_before_m`)."""
         clip = r.scene.clips[r.next_clip]
-        return grasp_before_m(clip, r.scene.planner.gripper, self.s.grasp_clearance_m)
+        return grasp_before_m(clip, self.geometry, self.s.grasp_clearance_m)
 
     async def _align(
         self, r: Route, tcp: TcpPose, local: LocalShape, touch: TouchParams
@@ -989,7 +992,7 @@ class Supervisor:
         # Let go as wide as the gripper opens and lift clear, so nothing pulls on the clip
         # just filled and the pads clear its jaws; then on above the cable, down on it and
         # close to D again.
-        await self.gripper(r.scene.planner.gripper.max_opening_m, self.s.slide_force_n)
+        await self.gripper(self.geometry.max_opening_m, self.s.slide_force_n)
         state = await self.fresh(self.robot, "robot state")
         tcp = _pose(state)
         # Over the clip (the open fingers straddle its jaws) to past it, where the cable

@@ -59,7 +59,7 @@ import numpy as np
 
 from services.routing_supervisor.pose import TcpPose
 from shared.arrays import F64Array
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import Clip
 
 _UP = np.array([0.0, 0.0, 1.0])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import ClassVar
 
 from pydantic import Field
@@ -16,6 +17,12 @@ class Settings(ServiceSettings):
 
     model_config = SettingsConfigDict(env_prefix="ROUTING_SUPERVISOR_", extra="forbid", frozen=True)
     service: ClassVar[str] = "routing_supervisor"
+
+    cell_file: Path | None = Field(
+        None,
+        description="cell file (CABLEROUTE_CELL_FILE): the gripper's geometry, sent to the "
+        "planner with every plan request; none: the simulated cell's gripper",
+    )
 
     # The robot gateway's deadman watches this heartbeat: keep it well under its 100 ms.
     heartbeat_period_s: float = Field(0.02, gt=0)

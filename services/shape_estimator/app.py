@@ -9,6 +9,7 @@ with an ErrorReply saying why, never with a wrong shape.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -25,6 +26,8 @@ def solve(req: ShapeRequest) -> tuple[ShapeEstimate, float]:
     tcp = None
     if req.tcp is not None and req.tcp_arc_m is not None:
         tcp = TcpHold(req.tcp.position_m, req.tcp.orientation_wxyz, req.tcp_arc_m)
+        if req.tcp_held_length_m is not None:
+            tcp = dataclasses.replace(tcp, held_length_m=req.tcp_held_length_m)
     start = time.perf_counter()
     try:
         estimate = estimate_shape(

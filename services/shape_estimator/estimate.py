@@ -32,6 +32,7 @@ from services.shape_estimator.newton import solve_newton
 from services.shape_estimator.reactions import Reaction, hold_reactions, max_bending_strain
 from shared.arrays import F64Array
 from shared.curve import CableCurve
+from shared.gripper import GripperGeometry
 from shared.params import ShapeParams
 from shared.scene import Scene
 
@@ -42,13 +43,19 @@ _QUAT_NORM_TOL = 1e-3
 _STRETCH_TOL_M = 5e-3  # the TCP holds the cable within ±8 mm (pad height): taut within 5 mm
 
 
+SIM_PAD_LENGTH_M = GripperGeometry().pad_length_m
+"""The simulated cell's pads' length along x_E (the cell file gives a real cell's)."""
+
+
 @dataclass(frozen=True)
 class TcpHold:
-    """The gripper holding the cable: TCP pose and s̄, the arc from the last clipped clip."""
+    """The gripper holding the cable: TCP pose, s̄ (the arc from the last clipped clip) and
+    the straight stretch the pads hold (their length along x_E, m)."""
 
     position_m: F64Array  # (3,)
     orientation_wxyz: F64Array  # (4,) unit quaternion; the TCP x axis is the cable direction u
     arc_from_last_clip_m: float  # s̄
+    held_length_m: float = SIM_PAD_LENGTH_M
 
 
 @dataclass(frozen=True)
@@ -230,7 +237,7 @@ def _holds(scene: Scene, clips: list[int], tcp: TcpHold | None) -> tuple[Hold, .
         arc_m=arcs[last] + s_bar,
         point_m=position,
         axis=axis,
-        length_m=scene.planner.gripper.pad_length_m,
+        length_m=tcp.held_length_m,
     )
     holds.insert(clips.index(last) + 1, grip)
     return tuple(holds)
@@ -251,6 +258,8 @@ def _check_tcp(tcp: TcpHold) -> tuple[F64Array, F64Array, float]:
         raise ShapeRequestError(f"the TCP orientation must be a unit quaternion, |q| = {norm:.6g}")
     if s_bar <= 0:
         raise ShapeRequestError(f"s̄ must be positive, got {s_bar * 1e3:.1f} mm")
+    if not (np.isfinite(tcp.held_length_m) and tcp.held_length_m > 0):
+        raise ShapeRequestError(f"the held length must be positive, got {tcp.held_length_m}")
     return position, tcp_axis(quat / norm), s_bar
 
 

@@ -28,6 +28,7 @@ from services.sim_cell.faults import FaultyStream
 from services.sim_cell.settings import Settings
 from services.sim_cell.world import CableCaptured, CableLeftClip, SimWorld
 from shared import keys
+from shared.cell_config import gripper_of
 from shared.errors import DriverError
 from shared.messages import (
     Pose,
@@ -269,7 +270,7 @@ async def run(ctx: ServiceContext) -> None:
     world = await asyncio.to_thread(
         SimWorld,
         scene,
-        scene.planner.gripper,
+        gripper_of(settings.cell_file),
         rng=np.random.default_rng(settings.seed),
         n_edges=settings.n_edges,
         settle_s=settings.settle_s,

@@ -25,13 +25,17 @@ mujoco 4.0.1:
   candidate vertex (solref 2e-4: the held point sits 0.003 mm from the clip, and the
   routed shape is within 0.54 mm of the same clip as pinned vertices; 2e-3 gave 0.24 and
   0.89 mm); clip geometry collides with the gripper only (see the contact bits below).
-- Gripper: a palm body at the TCP with slide x, y, z and hinges z, y, x (yaw, pitch,
-  roll; the pose is T(p)·Rz·Ry·Rx), servos on all six whose setpoints MuJoCo integrates
-  from commanded rates (with velocity feed-forward), gravity compensated; two
-  fingers on slide joints along the TCP's y axis, coupled by a joint equality (q1 = q0,
-  a parallel gripper's linkage), with actuators whose gains the world switches between
-  force and position control; pads 20 × 16 mm boxes with their own
-  contact solref ``0.004 2`` and solimp ``.95 .99 .001``, friction 0.5, elliptic cones.
+- Gripper: built from the cell's `shared.gripper.GripperGeometry`, the description the
+  planner keeps clear, so the two cannot disagree. A body at the TCP with slide x, y, z and
+  hinges z, y, x (yaw, pitch, roll; the pose is T(p)·Rz·Ry·Rx), servos on all six whose
+  setpoints MuJoCo integrates from commanded rates (with velocity feed-forward), gravity
+  compensated, carrying every block (palm, housing, wrist: a box or a cylinder geom named
+  after the block, from its bottom to its top above the TCP); two fingers (from
+  `finger_bottom_m` up to the palm) on slide joints along the TCP's y axis, coupled by a
+  joint equality (q1 = q0, a parallel gripper's linkage), with actuators whose gains the
+  world switches between force and position control; pads (boxes, 20 × 16 mm in the
+  simulated cell) with their own contact solref ``0.004 2`` and solimp ``.95 .99 .001``,
+  friction 0.5, elliptic cones.
 
 Contact bits (a pair collides when ``contype`` of one meets ``conaffinity`` of the other):
 hose 1, gripper 2, obstacles and table 4, clips 8. The hose touches the gripper, the
@@ -47,7 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from shared.arrays import F64Array
-from shared.params import GripperGeometry
+from shared.gripper import Block, GripperGeometry
 from shared.scene import Cable, Clip, Obstacle, Scene
 
 HOSE_BIT = 1
@@ -55,8 +59,6 @@ GRIPPER_BIT = 2
 FIXTURE_BIT = 4
 CLIP_BIT = 8
 
-FINGER_REACH_M = 0.05
-"""How far the finger structure extends above the pad centre to the palm (along +z of {E})."""
 PALM_MASS_KG = 0.5
 FINGER_MASS_KG = 0.05
 PALM_KP_N_PER_M = 2.0e4
@@ -322,6 +324,17 @@ def _obstacle_xml(k: int, obstacle: Obstacle) -> str:
     return f'<body name="obstacle{k}" pos="{_v([x, y, top])}">{"".join(parts)}</body>'
 
 
+def _block_xml(block: Block, bits: str) -> str:
+    """One block of the gripper as a geom on the TCP body: a box or a vertical cylinder."""
+    half_z = 0.5 * (block.top_m - block.bottom_m)
+    pos = f'pos="0 0 {_f(block.bottom_m + half_z)}"'
+    if block.radius_m is not None:
+        shape = f'type="cylinder" size="{_f(block.radius_m)} {_f(half_z)}"'
+    else:
+        shape = f'type="box" size="{_v([block.half_x_m or 0.0, block.half_y_m or 0.0, half_z])}"'
+    return f'<geom name="{block.name}" {shape} {pos} {bits} rgba="0.3 0.3 0.3 1"/>'
+
+
 def _gripper_xml(spec: GripperSpec) -> tuple[str, str]:
     """(worldbody part, actuator part) of the gripper."""
     g = spec.geometry
@@ -331,11 +344,10 @@ def _gripper_xml(spec: GripperSpec) -> tuple[str, str]:
         f'friction="{HOSE_FRICTION} 0.005 0.0001"'
     )
     half_open = 0.5 * g.max_opening_m
-    finger_bottom = -0.5 * g.pad_height_m - 0.002
-    finger_half_z = 0.5 * (FINGER_REACH_M - finger_bottom)
+    finger_bottom = g.finger_bottom_m
+    finger_half_z = 0.5 * (g.palm.bottom_m - finger_bottom)
     finger_cz = finger_bottom + finger_half_z
-    palm_half = [0.5 * max(g.finger_width_m, 0.03), half_open + 0.02, 0.015]
-    palm_cz = FINGER_REACH_M + palm_half[2]
+    palm_cz = 0.5 * (g.palm.bottom_m + g.palm.top_m)
     fingers = []
     for k, sign in ((0, -1.0), (1, 1.0)):
         pad_y = sign * 0.5 * g.pad_thickness_m
@@ -368,8 +380,7 @@ def _gripper_xml(spec: GripperSpec) -> tuple[str, str]:
     body = (
         f'<body name="tcp" pos="0 0 0" gravcomp="1">{joints}'
         f'<inertial pos="0 0 {_f(palm_cz)}" mass="{PALM_MASS_KG}" diaginertia="1e-3 1e-3 1e-3"/>'
-        f'<geom name="palm" type="box" pos="0 0 {_f(palm_cz)}" size="{_v(palm_half)}" {bits} '
-        'rgba="0.3 0.3 0.3 1"/>'
+        f"{''.join(_block_xml(b, bits) for b in g.blocks)}"
         '<site name="tcp" size="0.002" rgba="1 0 0 1"/>'
         f"{''.join(fingers)}</body>"
     )

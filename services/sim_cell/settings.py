@@ -19,6 +19,11 @@ class Settings(ServiceSettings):
     service: ClassVar[str] = "sim_cell"
 
     scene_file: Path = Field(description="scene YAML/JSON (CABLEROUTE_SCENE_FILE)")
+    cell_file: Path | None = Field(
+        None,
+        description="cell file (CABLEROUTE_CELL_FILE) whose gripper is built; none: the "
+        "simulated cell's (deploy/cells/sim.yaml)",
+    )
     seed: int = 1
     n_edges: int = Field(
         60,

@@ -45,13 +45,14 @@ from scipy.special import erf
 from services.sim_cell.mjcf import (
     FINGER_KP_N_PER_M,
     FINGER_KV_N_S_PER_M,
+    GRIPPER_BIT,
     CellModel,
     scene_model,
 )
 from shared import tactile_layout as tl
 from shared.arrays import F64Array
 from shared.errors import DriverError
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import Scene
 
 TAXEL_SIGMA_M = 0.002
@@ -915,7 +916,7 @@ def _geom_codes(model: mujoco.MjModel) -> I64Array:
         name = model.geom(g).name
         if name in ("pad0", "pad1"):
             code[g] = 1 + int(name == "pad1")
-        elif name.startswith(("finger", "palm")):
+        elif model.geom_contype[g] == GRIPPER_BIT:  # fingers, palm, every block above
             code[g] = 4
         elif name.startswith(("clip", "obstacle")):
             code[g] = 8

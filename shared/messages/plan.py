@@ -7,8 +7,9 @@ from typing import Annotated
 from pydantic import Field
 
 from shared.arrays import F64Array, NdArray, Points3
+from shared.gripper import GripperGeometry
 from shared.messages.base import Message, Pose, QuaternionPath
-from shared.params import FieldParams, GripperGeometry
+from shared.params import FieldParams
 from shared.scene import Scene
 
 Vec3Array = Annotated[F64Array, NdArray("float64", shape=(3,))]

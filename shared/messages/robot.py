@@ -97,7 +97,10 @@ class StopCommand(Message):
 class CollisionEvent(Message):
     """The gripper touched a clip or an obstacle."""
 
-    body: str = Field(description="gripper part: pad0, pad1, finger0, finger1, palm")
+    body: str = Field(
+        description="gripper part: pad0, pad1, finger0, finger1, or a block of the cell's "
+        "gripper (palm, housing, wrist, ...)"
+    )
     other: str = Field(description="what it touched, e.g. clip3, obstacle1")
     position_m: Annotated[F64Array, NdArray("float64", shape=(3,))]
     depth_m: float = Field(ge=0)

@@ -17,7 +17,9 @@ class ShapeRequest(Message):
     """Estimate S_F: which clips hold the cable (0-based, ascending) and where the TCP is.
 
     `tcp` is None when the gripper is open; otherwise `tcp_arc_m` is s̄, the cable arc
-    length from the last clipped clip before the TCP to the TCP.
+    length from the last clipped clip before the TCP to the TCP, and `tcp_held_length_m`
+    the stretch the pads hold (their length along x_E, the cell file's; None: the simulated
+    cell's).
     """
 
     request_id: int = Field(ge=0)
@@ -25,6 +27,7 @@ class ShapeRequest(Message):
     clipped: tuple[int, ...] = Field(min_length=2)
     tcp: Pose | None = None
     tcp_arc_m: float | None = Field(None, gt=0)
+    tcp_held_length_m: float | None = Field(None, gt=0)
     solver: Literal["fast", "euler"] = "fast"
     warm_start_m: Points3 | None = None
 
@@ -32,6 +35,8 @@ class ShapeRequest(Message):
     def _tcp_arc(self) -> ShapeRequest:
         if (self.tcp is None) != (self.tcp_arc_m is None):
             raise ValueError("tcp_arc_m: give it exactly when tcp is given")
+        if self.tcp is None and self.tcp_held_length_m is not None:
+            raise ValueError("tcp_held_length_m: give it only with tcp")
         return self
 
 

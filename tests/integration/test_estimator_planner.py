@@ -15,6 +15,7 @@ import pytest
 from shared import keys
 from shared.bus import ZenohBus
 from shared.errors import RequestError
+from shared.gripper import GripperGeometry
 from shared.messages import (
     CableShape,
     LocalShapeEstimate,
@@ -95,7 +96,7 @@ async def test_shape_then_plan_over_zenoh(services: None, open_bus: OpenBus) -> 
             local=LocalShapeEstimate(alpha_rad=0.0, q_m=0.0, gamma_rad=0.0),
             shape_nodes_m=shape.nodes_m,
             field=scene.planner.field,
-            gripper=scene.planner.gripper,
+            gripper=GripperGeometry(),
         ),
         PlanResult,
         timeout_s=30,

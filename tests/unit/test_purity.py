@@ -14,6 +14,7 @@ SHELLS = {"app.py", "__main__.py", "settings.py"}
 IMPURE_PACKAGES = {"commands", "sim_cell", "drivers"}
 PURE_SHARED = {
     "shared/curve.py",
+    "shared/footprint.py",
     "shared/ordering.py",
     "shared/polyline.py",
     "shared/tactile_layout.py",
@@ -24,6 +25,8 @@ FORBIDDEN_STDLIB = {"time", "logging", "asyncio", "socket", "threading", "subpro
 ALLOWED_SHARED = {
     "shared.arrays",
     "shared.curve",
+    "shared.footprint",
+    "shared.gripper",
     "shared.ordering",
     "shared.polyline",
     "shared.params",

@@ -17,7 +17,7 @@ from shared.arrays import F64Array
 class Contact:
     """The gripper touching something it must not (reported by the device or simulation)."""
 
-    body: str  # gripper part: pad0, pad1, finger0, finger1, palm
+    body: str  # gripper part: pad0, pad1, finger0, finger1, palm or another block
     other: str  # what it touched: clip<i>, obstacle<k>
     position_m: F64Array  # (3,)
     depth_m: float

@@ -4,7 +4,7 @@ Pure code only (the shape estimator and the field planner, no bus, no simulation
 - `baseline_gap_m`: the local-only baseline (ref. [3]) follows the cable by touch, so its
   TCP path is the cable's rest shape S_F from where it grasps (`START_ARC_M` past clip 1)
   to where it grasps to clip (`grasp_before_m` before the next clip's arc length); the
-  smallest finger-to-solid gap along it (negative: a finger inside a clip or an obstacle);
+  smallest gripper-to-solid gap along it (negative: a body inside a clip or an obstacle);
 - `field_walk`: the field strategy's steps as the routing supervisor takes them, with the
   cable aligned between the fingers (α = q = γ = 0): Δχ from equation (2) capped by the arc
   left, S_F with the gripper holding the cable, one `plan_step`, the TCP moved to the end of
@@ -35,9 +35,12 @@ from services.routing_supervisor.near_target import near_enough
 from services.shape_estimator.estimate import TcpHold, estimate_shape
 from shared.arrays import F64Array
 from shared.curve import CableCurve
+from shared.gripper import GripperGeometry
 from shared.params import FieldParams
 from shared.scene import Scene
 
+GRIPPER = GripperGeometry()
+"""The simulated cell's gripper, which the experiment scenes are routed with."""
 START_ARC_M = 0.06
 FINAL_SLIDE_M = 0.02
 
@@ -52,7 +55,7 @@ def baseline_path_m(scene: Scene, clipped: list[int], last: int) -> F64Array:
     curve = rest_curve(scene, clipped)
     a0 = curve.closest_arc(np.asarray(scene.clips[last].position_m))
     arc = scene.clips[last].arc_to_next_m or 0.0
-    before = grasp_before_m(scene.clips[last + 1], scene.planner.gripper)
+    before = grasp_before_m(scene.clips[last + 1], GRIPPER)
     arcs = np.linspace(a0 + START_ARC_M, a0 + arc - before, 200)
     return np.asarray(curve.point(arcs), dtype=np.float64)
 
@@ -60,8 +63,7 @@ def baseline_path_m(scene: Scene, clipped: list[int], last: int) -> F64Array:
 def baseline_gap_m(scene: Scene, clipped: list[int] | None = None, last: int = 0) -> float:
     """Smallest finger-to-solid gap along the baseline's path (negative: collision)."""
     held = clipped if clipped is not None else [0, len(scene.clips) - 1]
-    half_width = scene.planner.gripper.reach_m
-    return min_gap_m(baseline_path_m(scene, held, last), obstructions_of(scene), half_width)
+    return min_gap_m(baseline_path_m(scene, held, last), obstructions_of(scene), GRIPPER.stack())
 
 
 @dataclass(frozen=True)
@@ -99,7 +101,7 @@ def field_walk(scene: Scene, field: FieldParams, max_steps: int = 30) -> Walk:
     p = np.asarray(curve.point(a0 + START_ARC_M), dtype=np.float64)
     q = _pose(p, curve.tangent(a0 + START_ARC_M))
     sbar = START_ARC_M
-    before = grasp_before_m(scene.clips[1], scene.planner.gripper)
+    before = grasp_before_m(scene.clips[1], GRIPPER)
     target = (scene.clips[0].arc_to_next_m or 0.0) - before
     la = scene.planner.lookahead
     obs, approached = approach_split(scene, 1)
@@ -122,13 +124,15 @@ def field_walk(scene: Scene, field: FieldParams, max_steps: int = 30) -> Walk:
             CableCurve(shape.nodes_m),
             obs,
             field,
-            scene.planner.gripper,
+            GRIPPER,
             approached=approached,
         )
         results.append(r)
         clearance = min(clearance, r.clearance_m)
         end_m = r.goal_positions_m[-1] if len(r.goal_positions_m) else None
-        if r.outcome is not PlanOutcome.REACHED and not near_enough(r.target_m, p, end_m, swept, 1):
+        if r.outcome is not PlanOutcome.REACHED and not near_enough(
+            r.target_m, p, end_m, swept, GRIPPER, 1
+        ):
             return Walk("stuck", np.array(tcp), clearance, tuple(results))
         end = r.goal_positions_m[-1]
         sbar = _consistent(scene, end, sbar + float(np.linalg.norm(end - p)))
@@ -143,8 +147,8 @@ def field_walk(scene: Scene, field: FieldParams, max_steps: int = 30) -> Walk:
 
 
 def field_half_width_m(scene: Scene) -> float:
-    """w/2 of the scene's gripper."""
-    return scene.planner.gripper.reach_m
+    """The fingers' reach of the simulated cell's gripper (the scenes' cell)."""
+    return GRIPPER.reach_m
 
 
 __all__ = ["Walk", "baseline_gap_m", "baseline_path_m", "field_walk", "rest_curve"]

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from services.field_planner import Obstruction, PotentialField, build_field
+from shared.footprint import BodyStack
 from shared.params import FieldParams
 
 from .scenes import configuration_iii
@@ -20,8 +21,12 @@ def _fields() -> list[PotentialField]:
     ]
     reshaped = FieldParams(gamma_min_m=0.05)
     return [
-        build_field(p_e, np.array([0.1, 0.0, 0.08]), obs, reshaped, 0.01),  # descending, ovals
-        build_field(p_e, np.array([0.1, 0.02, 0.13]), obs, reshaped, 0.01),  # ascending, pits
+        build_field(
+            p_e, np.array([0.1, 0.0, 0.08]), obs, reshaped, BodyStack.disc(0.01)
+        ),  # descending, ovals
+        build_field(
+            p_e, np.array([0.1, 0.02, 0.13]), obs, reshaped, BodyStack.disc(0.01)
+        ),  # ascending, pits
         build_field(p_e, np.array([0.1, -0.01, 0.07]), obs, FieldParams(reshape=False)),
     ]
 

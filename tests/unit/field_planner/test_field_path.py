@@ -19,7 +19,8 @@ from services.field_planner.path import (
     slerp,
 )
 from shared.curve import CableCurve
-from shared.params import FieldParams, GripperGeometry
+from shared.gripper import GripperGeometry
+from shared.params import FieldParams
 
 from .scenes import IDENTITY, START
 

@@ -10,7 +10,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from services.field_planner import Obstruction, PlanOutcome, build_field, plan_step
-from shared.params import FieldParams, GripperGeometry
+from shared.gripper import GripperGeometry
+from shared.params import FieldParams
 
 from .scenes import IDENTITY, START, configuration_iii, quat_z, worst_gap_m
 

@@ -9,6 +9,7 @@ import pytest
 
 from services.field_planner import Obstruction, build_field
 from services.field_planner.repulsive import DOME, MIN_RING
+from shared.footprint import BodyStack
 from shared.params import FieldParams
 
 from .scenes import START, configuration_iii
@@ -37,7 +38,7 @@ def test_the_outline_across_phi_is_half_gamma2() -> None:
         TARGET,
         configuration_iii(),
         FieldParams(gamma_min_m=gamma_min),
-        half_width_m=half_width,
+        gripper=BodyStack.disc(half_width),
     )
     r_c = 0.01 + half_width
     np.testing.assert_allclose(field.bumps.cores_m, r_c)
@@ -68,7 +69,7 @@ def test_the_core_is_never_squeezed(gamma_min: float) -> None:
     half_width = 0.01
     obs = [Obstruction(np.array([0.12, y, 0.12]), 0.02) for y in (0.035, -0.035)]
     field = build_field(
-        START, TARGET, obs, FieldParams(gamma_min_m=gamma_min), half_width_m=half_width
+        START, TARGET, obs, FieldParams(gamma_min_m=gamma_min), gripper=BodyStack.disc(half_width)
     )
     assert field.reshaped.all()
     r_c = 0.02 + half_width

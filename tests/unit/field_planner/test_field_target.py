@@ -11,7 +11,8 @@ from services.field_planner import plan_step
 from services.field_planner.attractive import mu_rule
 from services.field_planner.target import find_target
 from shared.curve import CableCurve
-from shared.params import FieldParams, GripperGeometry
+from shared.gripper import GripperGeometry
+from shared.params import FieldParams
 
 from .scenes import IDENTITY, START, quat_z
 

@@ -12,6 +12,7 @@ from services.field_planner.plan import PlanOutcome, obstructions_of
 from services.shape_estimator.estimate import TcpHold, estimate_shape
 from shared.curve import CableCurve
 from shared.errors import RequestError
+from shared.gripper import GripperGeometry
 from shared.messages import LocalShapeEstimate, PlanRequest, Pose
 from shared.scene import Scene, load_scene
 
@@ -42,7 +43,7 @@ def request(scene: Scene, approach: int | None) -> PlanRequest:
         local=LocalShapeEstimate(alpha_rad=0.0, q_m=0.0, gamma_rad=0.0),
         shape_nodes_m=held.nodes_m,
         field=scene.planner.field,
-        gripper=scene.planner.gripper,
+        gripper=GripperGeometry(),
         approach_clip=approach,
     )
 

@@ -8,6 +8,7 @@ import pytest
 from services.field_planner import Obstruction, build_field
 from services.field_planner.reshape import reshape
 from shared.errors import SceneError
+from shared.footprint import BodyStack
 from shared.params import FieldParams
 from shared.scene import parse_scene
 from shared.testing import two_clip_scene_data
@@ -49,7 +50,7 @@ def test_a_d_h_not_past_the_grown_solid_is_refused_with_its_name() -> None:
         Obstruction(np.array([0.2, 0.0, 0.12]), 0.012, falloff_m=0.01)
     tight = Obstruction(np.array([0.2, 0.0, 0.12]), 0.012, falloff_m=0.02)
     with pytest.raises(ValueError, match=r"falloff_m \(0.02 m, its own\) of obstruction 0"):
-        build_field(TCP, np.array([0.4, 0.0, 0.12]), [tight], PARAMS, half_width_m=0.0172)
+        build_field(TCP, np.array([0.4, 0.0, 0.12]), [tight], PARAMS, BodyStack.disc(0.0172))
 
 
 def test_a_scene_obstacle_d_h_must_exceed_its_radius() -> None:

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from services.field_planner.app import answer, plan
+from shared.gripper import GripperGeometry
 from shared.messages import LocalShapeEstimate, PlanRequest, Pose
 from shared.scene import Scene, load_scene
 
@@ -23,7 +24,7 @@ def _request(scene: Scene, tcp_m: np.ndarray, lookahead_m: float = 0.03) -> Plan
         lookahead_m=lookahead_m,
         local=STRAIGHT,
         field=scene.planner.field,
-        gripper=scene.planner.gripper,
+        gripper=GripperGeometry(),
         approach_clip=1,
     )
 

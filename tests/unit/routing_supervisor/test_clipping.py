@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from services.routing_supervisor.clipping import ClippingParams, clipping_poses, grasp_before_m
 from services.routing_supervisor.pose import TcpPose
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import Clip
 
 UP = np.array([0.0, 0.0, 1.0])

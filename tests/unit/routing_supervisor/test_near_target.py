@@ -8,23 +8,25 @@ import numpy as np
 import pytest
 
 from services.routing_supervisor.near_target import near_enough, ring_slack_m
+from shared.gripper import GripperGeometry
 from shared.scene import load_scene
 
 SCENE = load_scene(Path(__file__).resolve().parents[3] / "deploy" / "scenarios" / "config-1.yaml")
 POST = np.array(SCENE.obstacles[0].top_m)
-REACH = SCENE.planner.gripper.reach_m
+GRIPPER = GripperGeometry()
+REACH = GRIPPER.reach_m
 POST_RING = SCENE.obstacle_falloff_m(0) - SCENE.obstacles[0].radius_m - REACH
 CLIP_RING = SCENE.planner.field.falloff_m - SCENE.clips[1].radius_m - REACH
 
 
 def test_the_slack_is_the_widest_ring_holding_the_target() -> None:
     beside_post = POST + np.array([0.0, 0.031, -0.02])
-    assert ring_slack_m(beside_post, SCENE) == pytest.approx(POST_RING)
+    assert ring_slack_m(beside_post, SCENE, GRIPPER) == pytest.approx(POST_RING)
     far = np.array([0.40, 0.25, 0.10])
-    assert ring_slack_m(far, SCENE) == 0.0
+    assert ring_slack_m(far, SCENE, GRIPPER) == 0.0
     beside_clip = np.array(SCENE.clips[1].position_m) + np.array([0.0, 0.04, 0.0])
-    assert ring_slack_m(beside_clip, SCENE) == pytest.approx(CLIP_RING)
-    assert ring_slack_m(beside_clip, SCENE, approach_clip=1) == 0.0  # its bump is dropped
+    assert ring_slack_m(beside_clip, SCENE, GRIPPER) == pytest.approx(CLIP_RING)
+    assert ring_slack_m(beside_clip, SCENE, GRIPPER, approach_clip=1) == 0.0  # its bump is dropped
 
 
 def test_a_path_ending_inside_the_ring_that_holds_o_t_is_taken() -> None:
@@ -33,20 +35,20 @@ def test_a_path_ending_inside_the_ring_that_holds_o_t_is_taken() -> None:
     start = target - np.array([0.03, 0.0, 0.0])  # 3 cm away: 30 % of it is 9 mm
     assert 3.0 * SCENE.planner.field.tolerance_m < CLIP_RING
     pushed = target + np.array([0.0, 0.9 * CLIP_RING, 0.0])
-    assert near_enough(target, start, pushed, SCENE)
+    assert near_enough(target, start, pushed, SCENE, GRIPPER)
     beyond = target + np.array([0.0, 1.1 * CLIP_RING, 0.0])
-    assert not near_enough(target, start, beyond, SCENE)
+    assert not near_enough(target, start, beyond, SCENE, GRIPPER)
 
 
 def test_far_from_any_solid_only_the_fraction_of_the_way_counts() -> None:
     target = np.array([0.40, 0.25, 0.10])
     start = target - np.array([0.05, 0.0, 0.0])
-    assert near_enough(target, start, target + np.array([0.0, 0.014, 0.0]), SCENE)
-    assert not near_enough(target, start, target + np.array([0.0, 0.016, 0.0]), SCENE)
+    assert near_enough(target, start, target + np.array([0.0, 0.014, 0.0]), SCENE, GRIPPER)
+    assert not near_enough(target, start, target + np.array([0.0, 0.016, 0.0]), SCENE, GRIPPER)
 
 
 def test_a_path_that_did_not_get_closer_or_is_missing_is_not_taken() -> None:
     target = POST + np.array([0.0, 0.031, -0.02])
     start = target - np.array([0.004, 0.0, 0.0])
-    assert not near_enough(target, start, start, SCENE)  # missed == wanted
-    assert not near_enough(target, start, None, SCENE)
+    assert not near_enough(target, start, start, SCENE, GRIPPER)  # missed == wanted
+    assert not near_enough(target, start, None, SCENE, GRIPPER)

@@ -21,6 +21,8 @@ PURE = (
 PACKAGE = Path(__file__).resolve().parents[3] / "services" / "routing_supervisor"
 ALLOWED_SHARED = {
     "shared.arrays",
+    "shared.footprint",
+    "shared.gripper",
     "shared.params",
     "shared.scene",
     "shared.tactile_layout",

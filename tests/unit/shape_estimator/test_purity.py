@@ -9,7 +9,14 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[3] / "services" / "shape_estimator"
 PURE = ("errors", "model", "holds", "initial_guess", "euler", "newton", "reactions", "estimate")
-ALLOWED_SHARED = {"shared.arrays", "shared.curve", "shared.scene", "shared.params", "shared.errors"}
+ALLOWED_SHARED = {
+    "shared.arrays",
+    "shared.curve",
+    "shared.gripper",
+    "shared.scene",
+    "shared.params",
+    "shared.errors",
+}
 FORBIDDEN_STDLIB = {"time", "logging", "asyncio", "random"}
 
 

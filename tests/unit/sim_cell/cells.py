@@ -9,7 +9,7 @@ import numpy as np
 
 from services.sim_cell.mjcf import CellModel, Clamp, build_xml, make_layout
 from services.sim_cell.world import SimWorld, zyx_to_quat
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import Cable, Scene, parse_scene
 
 PAPER_CABLE: dict[str, Any] = {

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from services.sim_cell.mjcf import held_vertices, scene_model, span_curve
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import load_scene
 
 from .cells import capture_scene

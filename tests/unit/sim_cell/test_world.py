@@ -21,7 +21,7 @@ from services.sim_cell.world import (
     zyx_to_quat,
 )
 from shared import tactile_layout as tl
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import load_scene
 
 from .cells import (
