@@ -1,8 +1,11 @@
 """Pictures of one planning step, like the paper's Figures 7 and 8 (matplotlib, Agg).
 
 Left: the field P as a 3-D surface, with the path drawn on it at P's value. Right: P from
-above (filled contours) with every obstruction's solid (r_h, black), its core grown by half
-the finger width (dotted) and its repulsive region (d_h, white dashed); a reshaped bump
+above (filled contours) with every obstruction's solid (r_h, black), its grown core (dotted:
+the widest of the gripper bodies' footprints round it), the solid grown by each gripper
+body that widens the gripper's outline there (thin, one colour per body: the fingers for a
+low solid, the palm too for a tall one), and its repulsive region (d_h, white dashed); the
+same bodies' footprints round the TCP at the path's end (dash-dot); a reshaped bump
 shows Figure 7's ellipse (Γ_1 × Γ_2, orange) and its squeezed repulsive outline (orange
 dashed) around the original d_h circle (white dotted). Then the fitted path,
 the planner's steps, the goal poses' x axes, and p_E, O_L, O_G, O_T (and where the planner
@@ -82,6 +85,7 @@ def plot_plan(result: PlanResult, out: Path, title: str = "") -> None:
     ax.contour(gx, gy, z, levels=20, colors="k", linewidths=0.3, alpha=0.5)
     fig.colorbar(cs, ax=ax, label="P [m]", shrink=0.8)
     _draw_obstructions(ax, result)
+    _draw_footprints(ax, result)
     ax.plot(result.path_m[:, 0], result.path_m[:, 1], color="red", lw=2, label="fitted path")
     ax.plot(
         result.steps_m[:, 0], result.steps_m[:, 1], ".", color="white", ms=3, label="planner steps"
@@ -158,6 +162,58 @@ def _draw_obstructions(ax: Axes, result: PlanResult) -> None:
             lw=1.2,
         )
         ax.add_patch(Circle(c, d_h, fill=False, color="white", ls=":", lw=0.8))
+
+
+BODY_COLOURS = ("lime", "cyan", "orange", "magenta", "red", "white", "deeppink")
+"""One colour per gripper body, bottom up (pads, fingers, palm, ...)."""
+
+
+def _stepping(body_cores_m: F64Array) -> F64Array:
+    """(M, B) mask of the bodies whose grown circle round a solid is wider than every lower
+    body's: the steps of the gripper's outline round it (the widest one is the core)."""
+    grown = np.where(np.isfinite(body_cores_m), body_cores_m, -np.inf)
+    below = np.maximum.accumulate(
+        np.concatenate([np.full((len(grown), 1), -np.inf), grown[:, :-1]], axis=1), axis=1
+    )
+    return np.asarray(grown > below + 1e-9)
+
+
+def _draw_footprints(ax: Axes, result: PlanResult) -> None:
+    """Round every active obstruction, the solid grown by each body that widens the
+    gripper's outline there (thin, the body's colour); round the TCP at the path's end,
+    the footprint (reach) of each such body (dash-dot)."""
+    pf = result.field
+    stack = pf.gripper
+    order = np.argsort(stack.bottoms_m, kind="stable")  # bottom up
+    cores = pf.body_cores_m[:, order]
+    steps = _stepping(cores) if len(cores) else np.zeros((0, len(order)), dtype=bool)
+    end = result.path_m[-1, :2]
+    for k, b in enumerate(order):
+        colour = BODY_COLOURS[int(b) % len(BODY_COLOURS)]
+        label = f"{stack.names[b]}: reach {stack.reaches_m[b] * 100:.1f} cm"
+        for j, c in enumerate(pf.bumps.centres_xy_m):
+            if steps[j, k]:
+                ax.add_patch(
+                    Circle(
+                        (float(c[0]), float(c[1])),
+                        float(cores[j, k]),
+                        fill=False,
+                        color=colour,
+                        lw=0.8,
+                    )
+                )
+        if steps[:, k].any():
+            ax.add_patch(
+                Circle(
+                    (float(end[0]), float(end[1])),
+                    float(stack.reaches_m[b]),
+                    fill=False,
+                    color=colour,
+                    ls="-.",
+                    lw=1.0,
+                    label=label,
+                )
+            )
 
 
 def _draw_poses(ax: Axes, positions: F64Array, quats: F64Array) -> None:

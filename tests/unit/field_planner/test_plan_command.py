@@ -193,3 +193,40 @@ def test_bad_input_exits_2(
 
 def test_missing_scene_exits_2(tmp_path: Path) -> None:
     assert _run([str(tmp_path / "nope.yaml"), *TCP, "--lookahead-m", "0.1", "--no-shape"]) == 2
+
+
+def test_the_plot_draws_each_bodys_footprint_round_a_tall_post(tmp_path: Path) -> None:
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from services.commands.plan_plot import _draw_footprints
+    from services.field_planner import Obstruction, plan_step
+    from shared.gripper import GripperGeometry
+    from shared.params import FieldParams
+
+    gripper = GripperGeometry()
+    tall = Obstruction(np.array([0.06, 0.025, 0.16]), 0.012)  # above the palm's bottom
+    short = Obstruction(np.array([-0.06, 0.0, 0.10]), 0.015)  # a clip below it
+    identity = np.array([1.0, 0.0, 0.0, 0.0])
+    r = plan_step(
+        np.array([0.0, 0.0, 0.1]), identity, 0.06, None, [tall, short], FieldParams(), gripper
+    )
+    fig, ax = plt.subplots()
+    _draw_footprints(ax, r)
+    radii = sorted(round(float(p.radius), 6) for p in ax.patches)  # type: ignore[attr-defined]
+    plt.close(fig)
+    fingers, palm = gripper.reach_m + 0.001, gripper.palm.reach_m + 0.001  # the field's margin
+    expected = [fingers, palm, 0.012 + fingers, 0.015 + fingers, 0.012 + palm]
+    assert radii == sorted(round(x, 6) for x in expected)  # pads, housing, wrist never widen
+
+
+def test_plan_with_another_cells_gripper(tmp_path: Path) -> None:
+    """The GoFa cell's palm starts 8.4 cm above the TCP: the obstacles (3 cm above it) stay
+    below it and the reshaped plan reaches O_T as with the simulated gripper."""
+    png = tmp_path / "plan.png"
+    cell = Path(__file__).resolve().parents[3] / "deploy" / "cells" / "gofa.yaml"
+    scene = str(_scene(tmp_path))
+    args = [scene, *TCP, "--lookahead-m", "0.1", "--no-shape", "--gamma-min-m", "0.0875"]
+    assert _run([*args, "--cell", str(cell), "--plot", str(png)]) == 0
+    assert png.stat().st_size > 10_000
+    assert _run([*args, "--cell", str(tmp_path / "missing.yaml")]) == 2
