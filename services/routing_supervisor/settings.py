@@ -64,8 +64,8 @@ class Settings(ServiceSettings):
     past_solid_within_m: float = Field(
         0.008,
         ge=0,
-        description="keep the fingers at D for a step whose planned path brings the "
-        "planner's finger footprint this close to a solid",
+        description="keep the fingers at D for a step whose planned path brings a gripper "
+        "body's footprint (fingers, palm, ...) this close to a solid",
     )
     press_force_n: float = Field(
         5.0,

@@ -59,6 +59,6 @@ class PlanResult(Message):
     plan_ms: float = Field(ge=0)
     clearance_m: float | None = Field(
         None,
-        description="the smallest gap between the fingers (the planner's footprint) and any "
-        "solid along the path; None with no solid in reach",
+        description="the smallest gap between any gripper body (the planner's footprints: "
+        "pads, fingers, palm, ...) and any solid along the path; None with no solid in reach",
     )
