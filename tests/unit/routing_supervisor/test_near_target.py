@@ -52,3 +52,19 @@ def test_a_path_that_did_not_get_closer_or_is_missing_is_not_taken() -> None:
     start = target - np.array([0.004, 0.0, 0.0])
     assert not near_enough(target, start, start, SCENE, GRIPPER)  # missed == wanted
     assert not near_enough(target, start, None, SCENE, GRIPPER)
+
+
+def test_beside_a_tall_post_the_region_reaches_as_far_past_the_palms_core() -> None:
+    """The same post made taller than the palm's bottom: O_T at the palm's core edge, past
+    the post's own d_h, still lies in its region (d_h measured from the grown core), and the
+    ring keeps its width."""
+    data = SCENE.model_dump(mode="json")
+    data["obstacles"][0]["top_m"][2] = 0.17  # the tube at 10 cm: the palm's bottom at 15
+    tall = type(SCENE).model_validate(data)
+    d_h, r = tall.obstacle_falloff_m(0), tall.obstacles[0].radius_m
+    edge = r + GRIPPER.palm.reach_m + 0.001
+    assert edge > d_h
+    target = POST + np.array([0.0, edge, 0.0])
+    target[2] = 0.10
+    assert ring_slack_m(target, tall, GRIPPER) == pytest.approx(d_h - r - REACH)
+    assert ring_slack_m(target, SCENE, GRIPPER) == 0.0  # the short post's region ends at d_h
