@@ -68,6 +68,27 @@ class BodyStack:
         """Index of the body with the lowest bottom (the first of equals)."""
         return int(np.argmin(self.bottoms_m))
 
+    def tilted(self, tilt_rad: float) -> BodyStack:
+        """Bounds of the same bodies with the approach axis up to `tilt_rad` from vertical
+        (rotated about a horizontal axis through the TCP): a point at height h and ρ from
+        the axis moves to at most ρ·cos θ + |h|·sin θ from it and by ρ·sin θ up or down, so
+        ρ_b' = ρ_b·cos θ + max(|lo_b|, |hi_b|)·sin θ, lo_b' = min(lo_b, lo_b·cos θ) − ρ_b·sin θ.
+        A body reaching up without end (`disc`, the paper's point) keeps its reach."""
+        if not (math.isfinite(tilt_rad) and 0.0 <= tilt_rad < 0.5 * math.pi):
+            raise ValueError(f"tilt_rad must be in [0, π/2), got {tilt_rad}")
+        if tilt_rad == 0.0:
+            return self
+        c, s = math.cos(tilt_rad), math.sin(tilt_rad)
+        lo, hi, reach = self.bottoms_m, self.tops_m, self.reaches_m
+        bounded = np.isfinite(hi)
+        height = np.where(bounded, np.maximum(np.abs(lo), np.abs(np.where(bounded, hi, 0.0))), 0.0)
+        return BodyStack(
+            self.names,
+            np.where(bounded, np.minimum(lo, lo * c) - reach * s, lo),
+            np.where(bounded, np.maximum(hi, hi * c) + reach * s, hi),
+            np.where(bounded, reach * c + height * s, reach),
+        )
+
     def widened(self, margin_m: float) -> BodyStack:
         """The same bodies, every reach grown by `margin_m` (≥ 0)."""
         if not (math.isfinite(margin_m) and margin_m >= 0):

@@ -13,6 +13,9 @@ reported with the result (`clearance.py`); a TCP that starts inside a grown soli
 after clipping, say) is pushed out of it, and the clearance is then negative at the start
 of the path. Where the cable runs closer to a tall solid than the palm reaches, O_T moves
 out of the palm's core and the TCP pushes the cable aside (docs/gripper-in-the-field.md).
+The footprints hold for the gripper tilted as far as it may be during the step
+(`BodyStack.tilted`): the largest of the TCP's tilt, Q_G's and the cable's pitch along S_F
+from the TCP to O_G (the fingers keep x_E along the cable).
 
 Which planner points are fitted: when O_T is reached, the points from p_E with the last one
 moved onto O_T (it is within the tolerance), so the path ends at the target; otherwise the
@@ -21,6 +24,7 @@ points up to the one closest to O_T (an oscillation around a local minimum is no
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -114,6 +118,31 @@ def _of_clip(clip: Clip) -> Obstruction:
     return Obstruction(np.array(clip.position_m), clip.radius_m)
 
 
+_TILT_SAMPLES = 16
+
+
+def _tilt_rad(
+    z_e: F64Array,
+    q_g: F64Array,
+    curve: CableCurve | None,
+    tcp_arc_m: float | None,
+    global_arc_m: float | None,
+) -> float:
+    """The largest tilt of the approach axis from vertical during the step: the TCP's now,
+    Q_G's, and the cable's pitch along S_F from the TCP to O_G (the fingers align x_E with
+    the cable, which pitches z_E by as much), rad."""
+    tilt = math.acos(min(1.0, abs(float(z_e[2]))))
+    tilt = max(tilt, math.acos(min(1.0, abs(float(quat_axes(q_g)[2, 2])))))
+    if curve is not None and tcp_arc_m is not None and global_arc_m is not None:
+        arcs = np.linspace(
+            min(tcp_arc_m, global_arc_m), max(tcp_arc_m, global_arc_m), _TILT_SAMPLES
+        )
+        t = np.asarray(curve.tangent(arcs), dtype=np.float64).reshape(-1, 3)
+        pitch = np.abs(t[:, 2]) / np.maximum(np.linalg.norm(t, axis=1), 1e-12)
+        tilt = max(tilt, float(np.arcsin(np.clip(pitch, 0.0, 1.0)).max()))
+    return min(tilt, 0.5 * math.pi - 1e-6)
+
+
 def plan_step(
     tcp_position_m: F64Array,
     tcp_orientation_wxyz: F64Array,
@@ -157,7 +186,11 @@ def plan_step(
         for a in approached
         if np.linalg.norm(o_t_xy - a.top_m[:2]) > a.falloff_or(params.falloff_m)
     ]
-    bodies = gripper.stack()
+    if curve is not None and target.global_arc_m is not None:
+        q_g = goal_orientation(curve.tangent(target.global_arc_m), y_e, z_e)
+    else:
+        q_g = q_e
+    bodies = gripper.stack().tilted(_tilt_rad(z_e, q_g, curve, tcp_arc_m, target.global_arc_m))
     # The field's cores are 1 mm wider than the clearance the result must keep: the fixed
     # 4 mm steps can graze a core's edge by a fraction of a millimetre.
     grown = bodies.widened(_CORE_MARGIN_M)
@@ -187,10 +220,6 @@ def plan_step(
         # own points kept out of: move through the points themselves.
         fitted = FittedPath(np.asarray(to_fit, dtype=np.float64), "points")
 
-    if curve is not None and target.global_arc_m is not None:
-        q_g = goal_orientation(curve.tangent(target.global_arc_m), y_e, z_e)
-    else:
-        q_g = q_e
     blend = params.slerp_blend
     if blend is None:
         blend = params.w_global / (params.w_local + params.w_global)

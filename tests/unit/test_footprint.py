@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from shared.arrays import F64Array
 from shared.footprint import BodyStack, gaps_by_body_m, grow, meet
 from shared.gripper import Block, GripperGeometry
 
@@ -123,3 +124,37 @@ def test_a_point_gripper_is_the_paper() -> None:
         BodyStack(("a", "b"), np.zeros(1), np.ones(1), np.zeros(1))
     with pytest.raises(ValueError, match="margin_m must be finite"):
         point.widened(-0.001)
+
+
+def test_a_tilted_gripper_is_bounded_by_wider_and_lower_bodies() -> None:
+    stack = GripperGeometry().stack()
+    theta = math.radians(5.0)
+    tilted = stack.tilted(theta)
+    c, s = math.cos(theta), math.sin(theta)
+    palm = stack.names.index("palm")
+    assert tilted.reaches_m[palm] == pytest.approx(math.hypot(0.015, 0.045) * c + 0.08 * s)
+    assert tilted.bottoms_m[palm] == pytest.approx(0.05 * c - math.hypot(0.015, 0.045) * s)
+    fingers = stack.names.index("fingers")  # from 1 cm below the TCP to the palm (5 cm)
+    assert tilted.reaches_m[fingers] == pytest.approx(stack.reaches_m[fingers] * c + 0.05 * s)
+    assert tilted.bottoms_m[fingers] == pytest.approx(-0.01 - stack.reaches_m[fingers] * s)
+    assert stack.tilted(0.0) is stack
+    assert BodyStack.disc(0.01).tilted(theta).reaches_m[0] == 0.01  # the paper's point
+    with pytest.raises(ValueError, match="tilt_rad must be in"):
+        stack.tilted(2.0)
+    # Every corner of the tilted palm box lies inside the bound
+    corners = np.array(
+        [[x, y, z] for x in (-0.015, 0.015) for y in (-0.045, 0.045) for z in (0.05, 0.08)]
+    )
+    for axis in (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([0.6, 0.8, 0])):
+        rot = _rotation(axis, theta)
+        moved = corners @ rot.T
+        assert np.linalg.norm(moved[:, :2], axis=1).max() <= tilted.reaches_m[palm] + 1e-12
+        assert moved[:, 2].min() >= tilted.bottoms_m[palm] - 1e-12
+
+
+def _rotation(axis: F64Array, angle: float) -> F64Array:
+    """Rodrigues: the rotation by `angle` about the unit `axis`."""
+    a = axis / np.linalg.norm(axis)
+    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    rot: F64Array = np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
+    return rot

@@ -111,3 +111,18 @@ def test_the_clearance_is_the_nearest_body_of_the_whole_stack() -> None:
     # a point gripper (the paper) sees only the solid itself
     point = body_gaps_m(points[:1], [tall], BodyStack.disc())
     assert float(point[0, 0, 0]) == pytest.approx(0.045 - R)
+
+
+def test_a_tilted_gripper_is_kept_farther_by_its_tilted_footprint() -> None:
+    """Pitched 5° (the fingers along a sagging cable), the palm's top corner leans out:
+    O_T is moved out of the tilted palm's core."""
+    theta = np.radians(5.0)
+    pitched = np.array([np.cos(theta / 2), 0.0, np.sin(theta / 2), 0.0])  # about y_E
+    tall = _post(TALL_TOP_M)
+    start = TCP - np.array([0.02, 0.0, 0.0])  # outside the tilted palm's core
+    r = plan_step(start, pitched, 0.08, None, [tall], FieldParams(), GRIPPER)
+    palm = STACK.tilted(float(theta)).reaches_m[STACK.names.index("palm")]
+    assert palm == pytest.approx(PALM * np.cos(theta) + GRIPPER.palm.top_m * np.sin(theta))
+    moved = float(np.linalg.norm(r.target_m[:2] - tall.top_m[:2]))
+    assert moved == pytest.approx(R + palm + MARGIN_M)
+    assert r.clearance_m >= 0.0

@@ -65,23 +65,30 @@ def test_another_cell_builds_its_own_gripper() -> None:
 
 
 def test_the_footprints_never_say_clear_where_the_bodies_touch() -> None:
-    """At TCP positions round the post, every body's planner gap (its circumradius disc
-    against the solid) is at most MuJoCo's distance between its geom and the post."""
+    """At TCP poses round the post (yawed, and tilted as far as the bound is taken for),
+    every body's planner gap (its footprint disc against the solid) is at most MuJoCo's
+    distance between its geom and the post."""
     g = GripperGeometry()
     model = _model(g)
     data = mujoco.MjData(model)
-    stack = g.stack(0.0)  # the simulated fingers start closed at qpos 0
+    upright = g.stack(0.0)  # the simulated fingers start closed at qpos 0
     names = {"fingers": "finger0_body", "palm": "palm", "housing": "housing", "wrist": "wrist"}
     post = [model.geom(n).id for n in ("obstacle0_cap", "obstacle0_body")]
     tops, radii = np.array([POST["top_m"]]), np.array([POST["radius_m"]])
+    joint = {n: model.jnt_qposadr[model.joint(f"tcp_{n}").id] for n in ("x", "y", "z")}
+    turns = {n: model.jnt_qposadr[model.joint(f"tcp_{n}").id] for n in ("yaw", "pitch", "roll")}
     checked = 0
-    for dy, z, yaw in itertools.product((0.02, 0.04, 0.06), (0.2, 0.23, 0.09), (0.0, 0.7)):
+    for dy, z, yaw, (pitch, roll) in itertools.product(
+        (0.02, 0.04, 0.06), (0.2, 0.23, 0.09), (0.0, 0.7), ((0.0, 0.0), (0.08, 0.0), (0.0, -0.08))
+    ):
         tcp = np.array([0.3, 0.1 - dy, z])
         data.qpos[:] = model.qpos0
         for axis, value in zip("xyz", tcp, strict=True):  # the TCP body sits at the origin
-            data.qpos[model.jnt_qposadr[model.joint(f"tcp_{axis}").id]] = value
-        data.qpos[model.jnt_qposadr[model.joint("tcp_yaw").id]] = yaw
+            data.qpos[joint[axis]] = value
+        for name, value in (("yaw", yaw), ("pitch", pitch), ("roll", roll)):
+            data.qpos[turns[name]] = value
         mujoco.mj_forward(model, data)
+        stack = upright.tilted(float(np.arccos(np.cos(pitch) * np.cos(roll))))
         gaps = gaps_by_body_m(tcp[None, :], tops, radii, stack)[0, 0]
         for body, geom in names.items():
             planned = float(gaps[stack.names.index(body)])
@@ -92,6 +99,6 @@ def test_the_footprints_never_say_clear_where_the_bodies_touch() -> None:
                 mujoco.mj_geomDistance(model, data, model.geom(geom).id, p, 0.2, fromto)
                 for p in post
             )
-            assert planned <= touching + 1e-6, (body, dy, z, yaw)
+            assert planned <= touching + 1e-6, (body, dy, z, yaw, pitch, roll)
             checked += 1
-    assert checked > 20
+    assert checked > 60
