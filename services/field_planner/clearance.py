@@ -5,7 +5,8 @@ At a TCP point at height z, body b of the gripper's stack (bottom z + lo_b, reac
 hemisphere on top) where the solid's section at the body's bottom is r_b(z) = r_h for
 z + lo_b ≤ z_h, sqrt(r_h² − (z + lo_b − z_h)²) up to z_h + r_h, none above; the gap is
 |p − p_h|_xy − r_b(z) − ρ_b (+∞ where the body passes above the solid). A path is
-collision-free when its smallest gap over every body is ≥ 0.
+collision-free when its smallest gap over every body is ≥ 0. With a lean the footprint is
+swept along x_E and y_E (`shared.footprint`).
 """
 
 from __future__ import annotations
@@ -16,27 +17,42 @@ import numpy as np
 
 from services.field_planner.repulsive import Obstruction
 from shared.arrays import F64Array
-from shared.footprint import BodyStack, gaps_by_body_m
+from shared.footprint import UPRIGHT, BodyStack, Lean, gaps_by_body_m
 
 
 def body_gaps_m(
-    points_m: F64Array, obstructions: Sequence[Obstruction], gripper: BodyStack
+    points_m: F64Array,
+    obstructions: Sequence[Obstruction],
+    gripper: BodyStack,
+    lean: Lean = UPRIGHT,
 ) -> F64Array:
-    """Gap between each body and each solid, (n, M, B) in m, for (n, 3) TCP points."""
+    """Gap between each body, leaning by up to `lean`, and each solid, (n, M, B) in m, for
+    (n, 3) TCP points."""
     pts = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
     if not obstructions:
         return np.full((len(pts), 0, len(gripper.names)), np.inf)
     tops = np.array([ob.top_m for ob in obstructions])
     radii = np.array([ob.radius_m for ob in obstructions])
-    return gaps_by_body_m(pts, tops, radii, gripper)
+    return gaps_by_body_m(pts, tops, radii, gripper, lean)
 
 
-def gaps_m(points_m: F64Array, obstructions: Sequence[Obstruction], gripper: BodyStack) -> F64Array:
+def gaps_m(
+    points_m: F64Array,
+    obstructions: Sequence[Obstruction],
+    gripper: BodyStack,
+    lean: Lean = UPRIGHT,
+) -> F64Array:
     """Gap between the whole gripper and each solid, (n, M) in m: the nearest body's."""
-    return np.asarray(body_gaps_m(points_m, obstructions, gripper).min(axis=2), dtype=np.float64)
+    gaps = body_gaps_m(points_m, obstructions, gripper, lean)
+    return np.asarray(gaps.min(axis=2), dtype=np.float64)
 
 
-def min_gap_m(points_m: F64Array, obstructions: Sequence[Obstruction], gripper: BodyStack) -> float:
+def min_gap_m(
+    points_m: F64Array,
+    obstructions: Sequence[Obstruction],
+    gripper: BodyStack,
+    lean: Lean = UPRIGHT,
+) -> float:
     """The smallest body-to-solid gap along the points (+∞ with nothing in reach)."""
-    gaps = gaps_m(points_m, obstructions, gripper)
+    gaps = gaps_m(points_m, obstructions, gripper, lean)
     return float(gaps.min()) if gaps.size else float("inf")

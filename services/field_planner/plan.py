@@ -13,9 +13,10 @@ reported with the result (`clearance.py`); a TCP that starts inside a grown soli
 after clipping, say) is pushed out of it, and the clearance is then negative at the start
 of the path. Where the cable runs closer to a tall solid than the palm reaches, O_T moves
 out of the palm's core and the TCP pushes the cable aside (docs/gripper-in-the-field.md).
-The footprints hold for the gripper tilted as far as it may be during the step
-(`BodyStack.tilted`): the largest of the TCP's tilt, Q_G's and the cable's pitch along S_F
-from the TCP to O_G (the fingers keep x_E along the cable).
+The footprints hold for the gripper leaning as far as it may during the step
+(`lean_of_step`, `shared.footprint.Lean`): pitched by the largest of the TCP's pitch, Q_G's
+and the cable's along S_F from the TCP to O_G (the fingers keep x_E along the cable), and
+rolled by the TCP's or Q_G's roll.
 
 Which planner points are fitted: when O_T is reached, the points from p_E with the last one
 moved onto O_T (it is within the tolerance), so the path ends at the target; otherwise the
@@ -24,7 +25,6 @@ points up to the one closest to O_T (an oscillation around a local minimum is no
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -44,6 +44,7 @@ from services.field_planner.repulsive import Obstruction
 from services.field_planner.target import find_target, out_of_cores
 from shared.arrays import F64Array
 from shared.curve import CableCurve
+from shared.footprint import Lean
 from shared.gripper import GripperGeometry
 from shared.params import FieldParams
 from shared.scene import Clip, Scene
@@ -118,29 +119,33 @@ def _of_clip(clip: Clip) -> Obstruction:
     return Obstruction(np.array(clip.position_m), clip.radius_m)
 
 
-_TILT_SAMPLES = 16
+_PITCH_SAMPLES = 16
 
 
-def _tilt_rad(
-    z_e: F64Array,
+def lean_of_step(
+    axes: F64Array,
     q_g: F64Array,
     curve: CableCurve | None,
     tcp_arc_m: float | None,
     global_arc_m: float | None,
-) -> float:
-    """The largest tilt of the approach axis from vertical during the step: the TCP's now,
-    Q_G's, and the cable's pitch along S_F from the TCP to O_G (the fingers align x_E with
-    the cable, which pitches z_E by as much), rad."""
-    tilt = math.acos(min(1.0, abs(float(z_e[2]))))
-    tilt = max(tilt, math.acos(min(1.0, abs(float(quat_axes(q_g)[2, 2])))))
+) -> Lean:
+    """The largest lean of the approach axis during the step (`shared.footprint.Lean`),
+    framed by x_E's horizontal direction now (axes (3, 3), columns x, y, z): z_E's
+    horizontal components along and across it now and at Q_G, and along it the cable's
+    pitch |t_z| on S_F from the TCP to O_G (the fingers keep x_E along the cable)."""
+    x = axes[:2, 0]
+    norm = float(np.hypot(x[0], x[1]))
+    x_dir = x / norm if norm > 1e-6 else np.array([1.0, 0.0])
+    frame = np.array([[x_dir[0], x_dir[1]], [-x_dir[1], x_dir[0]]])
+    z_xy = np.stack([axes[:2, 2], quat_axes(q_g)[:2, 2]]) @ frame.T  # (2, 2): along, across
+    along, across = np.abs(z_xy).max(axis=0)
     if curve is not None and tcp_arc_m is not None and global_arc_m is not None:
-        arcs = np.linspace(
-            min(tcp_arc_m, global_arc_m), max(tcp_arc_m, global_arc_m), _TILT_SAMPLES
-        )
-        t = np.asarray(curve.tangent(arcs), dtype=np.float64).reshape(-1, 3)
-        pitch = np.abs(t[:, 2]) / np.maximum(np.linalg.norm(t, axis=1), 1e-12)
-        tilt = max(tilt, float(np.arcsin(np.clip(pitch, 0.0, 1.0)).max()))
-    return min(tilt, 0.5 * math.pi - 1e-6)
+        lo, hi = sorted((tcp_arc_m, global_arc_m))
+        t = np.asarray(curve.tangent(np.linspace(lo, hi, _PITCH_SAMPLES)), dtype=np.float64)
+        t = t.reshape(-1, 3)
+        along = max(float(along), float((np.abs(t[:, 2]) / np.linalg.norm(t, axis=1)).max()))
+    scale = min(1.0, (1.0 - 1e-9) / max(float(np.hypot(along, across)), 1e-300))
+    return Lean(float(along) * scale, float(across) * scale, (float(x_dir[0]), float(x_dir[1])))
 
 
 def plan_step(
@@ -190,12 +195,13 @@ def plan_step(
         q_g = goal_orientation(curve.tangent(target.global_arc_m), y_e, z_e)
     else:
         q_g = q_e
-    bodies = gripper.stack().tilted(_tilt_rad(z_e, q_g, curve, tcp_arc_m, target.global_arc_m))
+    bodies = gripper.stack()
+    lean = lean_of_step(axes, q_g, curve, tcp_arc_m, target.global_arc_m)
     # The field's cores are 1 mm wider than the clearance the result must keep: the fixed
     # 4 mm steps can graze a core's edge by a fraction of a millimetre.
     grown = bodies.widened(_CORE_MARGIN_M)
-    reachable = out_of_cores(target.target_m, p_e, obstructions, grown)
-    pf = build_field(p_e, reachable, obstructions, params, grown, heading_xy=x_e[:2])
+    reachable = out_of_cores(target.target_m, p_e, obstructions, grown, lean)
+    pf = build_field(p_e, reachable, obstructions, params, grown, x_e[:2], lean)
     o_t = pf.target_m
     raw = walk(
         pf,
@@ -213,8 +219,8 @@ def plan_step(
     else:
         to_fit = steps[: raw.closest_index + 1]
     fitted = fit_path(to_fit, max_deviation_m=params.step_m)
-    if min_gap_m(fitted.points_m, pf.obstructions, bodies) < min(
-        0.0, min_gap_m(to_fit, pf.obstructions, bodies)
+    if min_gap_m(fitted.points_m, pf.obstructions, bodies, lean) < min(
+        0.0, min_gap_m(to_fit, pf.obstructions, bodies, lean)
     ):
         # The smooth fit (within a step of the points) cut into a grown solid the planner's
         # own points kept out of: move through the points themselves.
@@ -242,6 +248,6 @@ def plan_step(
         n_steps=len(steps) - 1,
         global_at_curve_end=target.global_at_curve_end,
         path_fit=fitted.fit,
-        clearance_m=min_gap_m(fitted.points_m, pf.obstructions, bodies),
+        clearance_m=min_gap_m(fitted.points_m, pf.obstructions, bodies, lean),
         field=pf,
     )

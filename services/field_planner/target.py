@@ -26,7 +26,7 @@ import numpy as np
 from services.field_planner.repulsive import Obstruction
 from shared.arrays import F64Array
 from shared.curve import CableCurve
-from shared.footprint import BodyStack, grow
+from shared.footprint import UPRIGHT, BodyStack, Lean, grow, nearest_on_segment_xy
 
 _OUT_OF_CORE_PASSES = 8
 
@@ -77,16 +77,18 @@ def out_of_cores(
     tcp_position_m: F64Array,
     obstructions: Sequence[Obstruction],
     gripper: BodyStack,
+    lean: Lean = UPRIGHT,
 ) -> F64Array:
     """O_T (3,) moved horizontally out of every solid's grown core, to its edge.
 
-    A core is the solid grown by every body of `gripper` that meets it at the lower of the
-    TCP's and the target's heights (`shared.footprint.grow`, as the field decides it; the
-    reaches include the field's margin). O_T is pushed radially away from the solid's
-    axis (away from the TCP if it sits on the axis); a push out of one core can land in
-    another, so this repeats a few times; a target that stays inside (between overlapping
-    cores) is returned where the last push left it, and the planner reports no progress
-    towards it. The height is unchanged.
+    A core is the solid grown by every body of `gripper`, leaning by up to `lean`, that
+    meets it at the lower of the TCP's and the target's heights (`shared.footprint.grow`,
+    as the field decides it; the reaches include the field's margin). O_T is pushed
+    radially away from the solid's axis (away from the TCP if it sits on the axis); a push
+    out of one core can land in another, so this repeats a few times (the cores recomputed
+    for the moved target); a target that stays inside (between overlapping cores) is
+    returned where the last push left it, and the planner reports no progress towards it.
+    The height is unchanged.
     """
     o_t = np.array(target_m, dtype=np.float64)
     if not obstructions:
@@ -94,8 +96,11 @@ def out_of_cores(
     p_e = np.asarray(tcp_position_m, dtype=np.float64)
     tops = np.array([ob.top_m for ob in obstructions])
     radii = np.array([ob.radius_m for ob in obstructions])
-    cores = grow(tops, radii, min(float(p_e[2]), float(o_t[2])), gripper).cores_m
+    z_low = min(float(p_e[2]), float(o_t[2]))
     for _ in range(_OUT_OF_CORE_PASSES):
+        near = nearest_on_segment_xy(p_e[:2], o_t[:2], tops[:, :2])
+        seen_from = np.stack([near, np.broadcast_to(o_t[:2], near.shape)], axis=1)
+        cores = grow(tops, radii, z_low, gripper, lean, seen_from).cores_m
         offsets = o_t[None, :2] - tops[:, :2]
         dist = np.linalg.norm(offsets, axis=1)
         inside = np.flatnonzero(dist < cores)

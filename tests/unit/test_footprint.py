@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from shared.arrays import F64Array
-from shared.footprint import BodyStack, gaps_by_body_m, grow, meet
+from shared.footprint import UPRIGHT, BodyStack, Lean, gaps_by_body_m, grow, meet
 from shared.gripper import Block, GripperGeometry
 
 # A gripper whose wrist is wider than its palm, so that each of fingers, palm and wrist
@@ -126,35 +126,72 @@ def test_a_point_gripper_is_the_paper() -> None:
         point.widened(-0.001)
 
 
-def test_a_tilted_gripper_is_bounded_by_wider_and_lower_bodies() -> None:
+def test_a_pitched_gripper_leans_along_the_cable_not_across_it() -> None:
+    """Pitched by θ about y_E, the palm leans out along x_E by L·sin θ: a post ahead comes
+    that much closer, one beside the cable does not."""
     stack = GripperGeometry().stack()
     theta = math.radians(5.0)
-    tilted = stack.tilted(theta)
-    c, s = math.cos(theta), math.sin(theta)
+    lean = Lean(math.sin(theta), 0.0, (1.0, 0.0))
     palm = stack.names.index("palm")
-    assert tilted.reaches_m[palm] == pytest.approx(math.hypot(0.015, 0.045) * c + 0.08 * s)
-    assert tilted.bottoms_m[palm] == pytest.approx(0.05 * c - math.hypot(0.015, 0.045) * s)
-    fingers = stack.names.index("fingers")  # from 1 cm below the TCP to the palm (5 cm)
-    assert tilted.reaches_m[fingers] == pytest.approx(stack.reaches_m[fingers] * c + 0.05 * s)
-    assert tilted.bottoms_m[fingers] == pytest.approx(-0.01 - stack.reaches_m[fingers] * s)
-    assert stack.tilted(0.0) is stack
-    assert BodyStack.disc(0.01).tilted(theta).reaches_m[0] == 0.01  # the paper's point
-    with pytest.raises(ValueError, match="tilt_rad must be in"):
-        stack.tilted(2.0)
-    # Every corner of the tilted palm box lies inside the bound
+    tops = np.array([[0.3 + 0.07, 0.0, 0.19], [0.3, 0.07, 0.19]])  # ahead, beside
+    radii = np.array([R, R])
+    tcp = np.array([[0.3, 0.0, Z_TCP]])
+    upright = gaps_by_body_m(tcp, tops, radii, stack)[0, :, palm]
+    leaning = gaps_by_body_m(tcp, tops, radii, stack, lean)[0, :, palm]
+    drop = stack.reaches_m[palm] * math.sin(theta)
+    reach_up = min(0.08, (0.20 - Z_TCP + drop) / math.cos(theta))  # the palm's top: 8 cm
+    assert reach_up == 0.08
+    assert leaning[0] == pytest.approx(upright[0] - 0.08 * math.sin(theta))
+    assert leaning[1] == pytest.approx(upright[1])
+    seen = grow(tops, radii, Z_TCP, stack, lean, tcp[:, :2])
+    np.testing.assert_allclose(
+        seen.body_cores_m[:, palm],
+        [R + stack.reaches_m[palm] + 0.08 * math.sin(theta), R + stack.reaches_m[palm]],
+    )
+    low = grow(np.array([[0.37, 0.0, 0.145]]), np.array([R]), Z_TCP, stack, lean, tcp[:, :2])
+    # the post's apex 15.5 cm: only the palm's lowest 5.5 − 5 mm (+ the drop) can touch it
+    reach = (0.155 - Z_TCP + drop) / math.cos(theta)
+    section = math.sqrt(R**2 - (Z_TCP + 0.05 * math.cos(theta) - drop - 0.145) ** 2)
+    assert low.body_cores_m[0, palm] == pytest.approx(
+        section + stack.reaches_m[palm] + reach * math.sin(theta)
+    )
+    assert UPRIGHT.tilt_sin == 0.0
+    with pytest.raises(ValueError, match="less than 90°"):
+        Lean(0.8, 0.7)
+
+
+def test_every_corner_of_a_turned_palm_lies_in_its_leaning_footprint(
+    rng: np.random.Generator,
+) -> None:
+    g = GripperGeometry()
+    palm = g.palm
     corners = np.array(
         [[x, y, z] for x in (-0.015, 0.015) for y in (-0.045, 0.045) for z in (0.05, 0.08)]
     )
-    for axis in (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([0.6, 0.8, 0])):
-        rot = _rotation(axis, theta)
-        moved = corners @ rot.T
-        assert np.linalg.norm(moved[:, :2], axis=1).max() <= tilted.reaches_m[palm] + 1e-12
-        assert moved[:, 2].min() >= tilted.bottoms_m[palm] - 1e-12
+    for _ in range(200):
+        yaw, pitch, roll = rng.uniform(-np.pi, np.pi), *rng.uniform(-0.4, 0.4, size=2)
+        rot = _rz(yaw) @ _ry(pitch) @ _rx(roll)
+        x = rot[:2, 0] / np.linalg.norm(rot[:2, 0])
+        frame = np.array([[x[0], x[1]], [-x[1], x[0]]])
+        along, across = np.abs(frame @ rot[:2, 2])
+        lean = Lean(float(along), float(across), (float(x[0]), float(x[1])))
+        local = (corners @ rot.T)[:, :2] @ frame.T
+        outside = np.hypot(
+            np.clip(np.abs(local[:, 0]) - 0.08 * lean.pitch_sin, 0.0, None),
+            np.clip(np.abs(local[:, 1]) - 0.08 * lean.roll_sin, 0.0, None),
+        )
+        assert outside.max() <= palm.reach_m + 1e-12
+        lowest = (corners @ rot.T)[:, 2].min()
+        assert lowest >= 0.05 * lean.tilt_cos - palm.reach_m * lean.tilt_sin - 1e-12
 
 
-def _rotation(axis: F64Array, angle: float) -> F64Array:
-    """Rodrigues: the rotation by `angle` about the unit `axis`."""
-    a = axis / np.linalg.norm(axis)
-    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    rot: F64Array = np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
-    return rot
+def _rz(a: float) -> F64Array:
+    return np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0, 0, 1]])
+
+
+def _ry(a: float) -> F64Array:
+    return np.array([[math.cos(a), 0.0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0.0, math.cos(a)]])
+
+
+def _rx(a: float) -> F64Array:
+    return np.array([[1, 0, 0], [0.0, math.cos(a), -math.sin(a)], [0.0, math.sin(a), math.cos(a)]])

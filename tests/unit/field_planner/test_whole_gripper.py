@@ -113,16 +113,22 @@ def test_the_clearance_is_the_nearest_body_of_the_whole_stack() -> None:
     assert float(point[0, 0, 0]) == pytest.approx(0.045 - R)
 
 
-def test_a_tilted_gripper_is_kept_farther_by_its_tilted_footprint() -> None:
-    """Pitched 5° (the fingers along a sagging cable), the palm's top corner leans out:
-    O_T is moved out of the tilted palm's core."""
+def test_a_gripper_pitched_along_the_cable_keeps_farther_from_a_post_ahead_than_beside() -> None:
+    """Pitched 5° about y_E (the fingers along a sagging cable), the palm's top leans out
+    along x_E by up to 8 cm·sin 5° = 7 mm: O_T keeps that much farther from a tall post on
+    the way ahead, and barely farther from one beside the cable."""
     theta = np.radians(5.0)
-    pitched = np.array([np.cos(theta / 2), 0.0, np.sin(theta / 2), 0.0])  # about y_E
-    tall = _post(TALL_TOP_M)
-    start = TCP - np.array([0.02, 0.0, 0.0])  # outside the tilted palm's core
-    r = plan_step(start, pitched, 0.08, None, [tall], FieldParams(), GRIPPER)
-    palm = STACK.tilted(float(theta)).reaches_m[STACK.names.index("palm")]
-    assert palm == pytest.approx(PALM * np.cos(theta) + GRIPPER.palm.top_m * np.sin(theta))
-    moved = float(np.linalg.norm(r.target_m[:2] - tall.top_m[:2]))
-    assert moved == pytest.approx(R + palm + MARGIN_M)
-    assert r.clearance_m >= 0.0
+    pitched = np.array([np.cos(theta / 2), 0.0, np.sin(theta / 2), 0.0])
+    start = TCP - np.array([0.04, 0.0, 0.0])
+
+    def kept(post: Obstruction, q: np.ndarray) -> float:
+        r = plan_step(start, q, 0.1, None, [post], FieldParams(), GRIPPER)
+        assert r.clearance_m >= 0.0
+        return float(np.linalg.norm(r.target_m[:2] - post.top_m[:2]))
+
+    ahead = Obstruction(np.array([0.09, 0.0, TALL_TOP_M]), R)  # O_L 3 cm short of its axis
+    beside = Obstruction(np.array([0.06, 0.03, TALL_TOP_M]), R)  # O_L 3 cm beside it
+    gain_ahead = kept(ahead, pitched) - kept(ahead, IDENTITY)
+    gain_beside = kept(beside, pitched) - kept(beside, IDENTITY)
+    assert 0.005 < gain_ahead <= 0.08 * np.sin(theta) + 1e-9
+    assert 0.0 <= gain_beside < 0.5 * gain_ahead

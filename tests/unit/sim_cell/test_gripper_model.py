@@ -11,7 +11,7 @@ import pytest
 
 from services.sim_cell.mjcf import scene_model
 from services.sim_cell.world import _geom_codes
-from shared.footprint import gaps_by_body_m
+from shared.footprint import Lean, gaps_by_body_m
 from shared.gripper import Block, GripperGeometry
 
 from .cells import straight_scene
@@ -65,7 +65,7 @@ def test_another_cell_builds_its_own_gripper() -> None:
 
 
 def test_the_footprints_never_say_clear_where_the_bodies_touch() -> None:
-    """At TCP poses round the post (yawed, and tilted as far as the bound is taken for),
+    """At TCP poses round the post (yawed, pitched, rolled: the lean read off the pose),
     every body's planner gap (its footprint disc against the solid) is at most MuJoCo's
     distance between its geom and the post."""
     g = GripperGeometry()
@@ -88,8 +88,12 @@ def test_the_footprints_never_say_clear_where_the_bodies_touch() -> None:
         for name, value in (("yaw", yaw), ("pitch", pitch), ("roll", roll)):
             data.qpos[turns[name]] = value
         mujoco.mj_forward(model, data)
-        stack = upright.tilted(float(np.arccos(np.cos(pitch) * np.cos(roll))))
-        gaps = gaps_by_body_m(tcp[None, :], tops, radii, stack)[0, 0]
+        rot = data.xmat[model.body("tcp").id].reshape(3, 3)
+        x = rot[:2, 0] / np.linalg.norm(rot[:2, 0])
+        along, across = np.abs(np.array([[x[0], x[1]], [-x[1], x[0]]]) @ rot[:2, 2])
+        lean = Lean(float(along), float(across), (float(x[0]), float(x[1])))
+        stack = upright
+        gaps = gaps_by_body_m(tcp[None, :], tops, radii, stack, lean)[0, 0]
         for body, geom in names.items():
             planned = float(gaps[stack.names.index(body)])
             if not np.isfinite(planned):
