@@ -132,3 +132,31 @@ def test_a_gripper_pitched_along_the_cable_keeps_farther_from_a_post_ahead_than_
     gain_beside = kept(beside, pitched) - kept(beside, IDENTITY)
     assert 0.005 < gain_ahead <= 0.08 * np.sin(theta) + 1e-9
     assert 0.0 <= gain_beside < 0.5 * gain_ahead
+
+
+def test_the_lean_of_a_step_is_read_off_the_poses_and_the_cables_pitch() -> None:
+    from services.field_planner.path import quat_axes
+    from services.field_planner.plan import lean_of_step
+    from shared.curve import CableCurve
+
+    yaw = 0.5
+    turned = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+    pitch = 0.1  # Q_G pitched about its y axis
+    q_g = np.array(
+        [
+            np.cos(pitch / 2) * np.cos(yaw / 2),
+            -np.sin(pitch / 2) * np.sin(yaw / 2),
+            np.sin(pitch / 2) * np.cos(yaw / 2),
+            np.cos(pitch / 2) * np.sin(yaw / 2),
+        ]
+    )
+    lean = lean_of_step(quat_axes(turned), q_g, None, None, None)
+    assert lean.x_dir == pytest.approx((np.cos(yaw), np.sin(yaw)))
+    assert lean.pitch_sin == pytest.approx(np.sin(pitch))
+    assert lean.roll_sin == pytest.approx(0.0, abs=1e-12)
+    s = np.linspace(0.0, 0.2, 41)
+    sag = CableCurve(np.column_stack([s, np.zeros_like(s), 0.1 - 0.5 * (s - 0.1) ** 2]))
+    along = lean_of_step(quat_axes(IDENTITY), IDENTITY, sag, 0.15, 0.05)  # either order
+    steepest = 0.05 / np.hypot(1.0, 0.05)  # the parabola's slope 0.05 at x = 0.05, 0.15
+    assert along.pitch_sin == pytest.approx(steepest, rel=1e-2)  # arc ≈ x within 0.1 %
+    assert along.roll_sin == 0.0
