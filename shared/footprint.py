@@ -19,18 +19,17 @@ solid's height H_h and section r_f as the field uses them (for a point gripper a
 lo = 0, the paper's).
 
 Lean (`Lean`): the fingers keep x_E along the cable, so the approach axis pitches and rolls
-with it. A point of a body at (x, y, h) in {E} lies, seen from above, at the projection of
-x·x_E + y·y_E (within ρ_b of the TCP's axis) plus h·(z_E)_xy. With a and c the largest
-horizontal components of z_E along x̂ and ŷ during the step (x̂ the horizontal direction of
-x_E, ŷ across it; a = sin θ_p for a pure pitch, c = sin θ_r for a pure roll), the footprint
-lies in the disc ρ_b swept over the rectangle [±L·a] × [±L·c], L the reach along z_E of the
-part of the body that can meet the solid: max(|lo_b|, min(hi_b, (z_h + r_h − z +
-ρ_b·sin θ)/cos θ)), sin θ = |(a, c)| bounding the axis' tilt (a point h up stands at least
-h·cos θ − ρ_b·sin θ above the TCP, and a bottom as low as min(lo_b, lo_b·cos θ) − ρ_b·sin θ).
-The gap to a solid is then the distance from its axis to that rectangle, less r_b + ρ_b; a
-round core seen from a point in direction u (unit, from the axis) is r_b + ρ_b +
-L·(a·|u·x̂| + c·|u·ŷ|). A body reaching up without end (`BodyStack.disc`, the paper's
-point) does not lean.
+with it. In the horizontal frame of the gripper (x̂ along x_E's horizontal direction, ŷ
+across), z_E's horizontal part is (a, c) (a = sin θ_p for a pure pitch, c = sin θ_r for a
+pure roll), y_E's is (c·a/√(1 − c²), ·) and x_E's (·, 0). A point (x, y, h) of a body lies,
+seen from above, within the box body's half sizes (h_x + h_y·a·c/√(1 − c²) + L·a,
+h_y + L·c), L the reach along z_E of the part of the body that can meet the solid:
+max(|lo_b|, min(hi_b, (z_h + r_h − z + ρ_b·sin θ)/cos θ)), sin θ = |(a, c)| the axis'
+tilt (a point h up stands at least h·cos θ − ρ_b·sin θ above the TCP). The leaning reach
+ρ_b' is that box's corner, whatever the yaw (a round body: ρ_b + L·sin θ), and the body's
+bottom lies as low as min(lo_b, lo_b·cos θ) − ρ_b·sin θ. With a and c the largest over a
+step, gaps and cores use ρ_b' for ρ_b. A body reaching up without end (`BodyStack.disc`,
+the paper's point) does not lean.
 """
 
 from __future__ import annotations
@@ -50,12 +49,16 @@ BoolArray = npt.NDArray[np.bool_]
 @dataclass(frozen=True)
 class BodyStack:
     """B bodies along z_E: names, bottoms lo_b (B,) and tops hi_b (B,) above the TCP in m
-    (negative: below it; a top may be +∞), horizontal reaches ρ_b (B,) in m."""
+    (negative: below it; a top may be +∞), horizontal reaches ρ_b (B,) in m; `boxes_m`
+    (B, 2): a box body's half sizes along x_E and y_E (NaN for a round one, the default
+    for all); `margin_m`: how much every reach has been widened by (`widened`)."""
 
     names: tuple[str, ...]
     bottoms_m: F64Array
     tops_m: F64Array
     reaches_m: F64Array
+    boxes_m: F64Array | None = None
+    margin_m: float = 0.0
 
     def __post_init__(self) -> None:
         lo = np.asarray(self.bottoms_m, dtype=np.float64).reshape(-1)
@@ -68,9 +71,13 @@ class BodyStack:
             raise ValueError("body bottoms and reaches must be finite")
         if np.any(reach < 0) or np.any(~(hi > lo)):
             raise ValueError("every body needs reach >= 0 and top > bottom")
+        boxes = np.full((n, 2), np.nan) if self.boxes_m is None else np.asarray(self.boxes_m)
+        if boxes.shape != (n, 2) or np.any(boxes <= 0):
+            raise ValueError(f"boxes_m must be (B, 2) positive half sizes or NaN, got {boxes}")
         object.__setattr__(self, "bottoms_m", lo)
         object.__setattr__(self, "tops_m", hi)
         object.__setattr__(self, "reaches_m", reach)
+        object.__setattr__(self, "boxes_m", boxes.astype(np.float64))
 
     @classmethod
     def disc(cls, reach_m: float = 0.0, name: str = "tcp") -> BodyStack:
@@ -86,18 +93,23 @@ class BodyStack:
         """The same bodies, every reach grown by `margin_m` (≥ 0)."""
         if not (math.isfinite(margin_m) and margin_m >= 0):
             raise ValueError(f"margin_m must be finite and >= 0, got {margin_m}")
-        return BodyStack(self.names, self.bottoms_m, self.tops_m, self.reaches_m + margin_m)
+        return BodyStack(
+            self.names,
+            self.bottoms_m,
+            self.tops_m,
+            self.reaches_m + margin_m,
+            self.boxes_m,
+            self.margin_m + margin_m,
+        )
 
 
 @dataclass(frozen=True)
 class Lean:
     """The largest lean of the approach axis during a step (module docstring): the largest
-    horizontal components of z_E along x̂ (`pitch_sin`) and across it (`roll_sin`), and
-    x̂, the horizontal direction of x_E that frames them (unit (2,))."""
+    horizontal components a of z_E along x_E's horizontal direction and c across it."""
 
     pitch_sin: float = 0.0
     roll_sin: float = 0.0
-    x_dir: tuple[float, float] = (1.0, 0.0)
 
     def __post_init__(self) -> None:
         for name, value in (("pitch_sin", self.pitch_sin), ("roll_sin", self.roll_sin)):
@@ -107,25 +119,15 @@ class Lean:
             raise ValueError(
                 f"the lean ({self.pitch_sin}, {self.roll_sin}) must tilt the axis less than 90°"
             )
-        norm = math.hypot(*self.x_dir)
-        if not (math.isfinite(norm) and norm > 1e-9):
-            raise ValueError(f"x_dir must be a non-zero horizontal direction, got {self.x_dir}")
-        object.__setattr__(self, "x_dir", (self.x_dir[0] / norm, self.x_dir[1] / norm))
-
-    @property
-    def frame(self) -> F64Array:
-        """(2, 2): rows x̂ and ŷ (x̂ turned by +90°)."""
-        x, y = self.x_dir
-        return np.array([[x, y], [-y, x]])
 
     @property
     def tilt_sin(self) -> float:
-        """A bound on sin θ, θ the axis' tilt from vertical: |(a, c)|."""
+        """sin θ of the axis' tilt from vertical: |(a, c)|."""
         return math.hypot(self.pitch_sin, self.roll_sin)
 
     @property
     def tilt_cos(self) -> float:
-        """The matching bound on cos θ from below."""
+        """cos θ."""
         return math.sqrt(1.0 - self.tilt_sin**2)
 
 
@@ -142,6 +144,21 @@ def _lean_heights(stack: BodyStack, apex_m: F64Array, z_m: F64Array, lean: Lean)
     return np.asarray(np.where(np.isfinite(stack.tops_m), height, 0.0), dtype=np.float64)
 
 
+def leaning_reaches(stack: BodyStack, heights_m: F64Array, lean: Lean) -> F64Array:
+    """ρ_b' per (…, B) for lean heights L (…, B) (module docstring): a box's
+    |(h_x + h_y·a·c/√(1 − c²) + L·a, h_y + L·c)|, a round body's ρ_b + L·|(a, c)|."""
+    a, c = lean.pitch_sin, lean.roll_sin
+    if a == 0.0 and c == 0.0:
+        return np.broadcast_to(stack.reaches_m, np.shape(heights_m)).astype(np.float64)
+    boxes = np.full((len(stack.names), 2), np.nan) if stack.boxes_m is None else stack.boxes_m
+    hx, hy = boxes[:, 0], boxes[:, 1]
+    bare = stack.reaches_m - stack.margin_m
+    cross = np.nan_to_num(hy) * a * c / math.sqrt(1.0 - c * c)
+    box = np.hypot(np.nan_to_num(hx) + cross + heights_m * a, np.nan_to_num(hy) + heights_m * c)
+    round_ = bare + heights_m * lean.tilt_sin
+    return np.asarray(np.where(np.isnan(hx), round_, box) + stack.margin_m, dtype=np.float64)
+
+
 def meet(
     tops_m: F64Array,
     radii_m: F64Array,
@@ -156,7 +173,7 @@ def meet(
     """
     tops = np.asarray(tops_m, dtype=np.float64).reshape(-1, 3)
     radii = np.asarray(radii_m, dtype=np.float64).reshape(-1)
-    z_body = z_m + _bottoms(stack, lean)  # (B,)
+    z_body = z_m + lowest_bottoms(stack, lean)  # (B,)
     z_top = tops[:, 2, None]
     height = np.maximum(z_top + radii[:, None] - z_body[None, :], 0.0)
     above_cylinder = np.clip(z_body[None, :] - z_top, 0.0, None)  # 0 under rule A
@@ -164,7 +181,7 @@ def meet(
     return height, np.where(height > 0.0, section, 0.0)
 
 
-def _bottoms(stack: BodyStack, lean: Lean) -> F64Array:
+def lowest_bottoms(stack: BodyStack, lean: Lean) -> F64Array:
     """The lowest a leaning body's bottom can be, min(lo_b, lo_b·cos θ) − ρ_b·sin θ, (B,);
     bodies without end do not lean."""
     lo = stack.bottoms_m
@@ -202,22 +219,15 @@ def grow(
     z_m: float,
     stack: BodyStack,
     lean: Lean = UPRIGHT,
-    seen_from_xy_m: F64Array | None = None,
 ) -> Growth:
-    """Every solid's grown core against the whole gripper at TCP height z_m (`Growth`).
-
-    With a lean, a core is the footprint's extent towards the points `seen_from_xy_m`
-    ((K, 2), or (M, K, 2) per solid; the largest over them; every direction when None).
-    """
+    """Every solid's grown core against the whole gripper at TCP height z_m (`Growth`),
+    each body leaning by up to `lean`."""
     tops = np.asarray(tops_m, dtype=np.float64).reshape(-1, 3)
     radii = np.asarray(radii_m, dtype=np.float64).reshape(-1)
     height, section = meet(tops, radii, z_m, stack, lean)
     met = height > 0.0
     leaning = _lean_heights(stack, tops[:, 2] + radii, np.full((1, 1), z_m), lean)  # (M, B)
-    support = _support(tops[:, :2], lean, seen_from_xy_m)  # (M,)
-    per_body = np.where(
-        met, section + stack.reaches_m[None, :] + leaning * support[:, None], np.nan
-    )
+    per_body = np.where(met, section + leaning_reaches(stack, leaning, lean), np.nan)
     any_met = met.any(axis=1)
     filled = np.where(met, per_body, -np.inf)
     governing = np.where(any_met, np.argmax(filled, axis=1), -1).astype(np.int64)
@@ -235,35 +245,6 @@ def grow(
     )
 
 
-def _support(centres_xy_m: F64Array, lean: Lean, seen_from_xy_m: F64Array | None) -> F64Array:
-    """a·|u·x̂| + c·|u·ŷ| per solid (M,), the largest over the directions u from its axis to
-    the points ((K, 2) for every solid, or (M, K, 2) each its own); |(a, c)| (every
-    direction) without points or for a point on the axis."""
-    worst = lean.tilt_sin
-    if seen_from_xy_m is None or worst == 0.0:
-        return np.full(len(centres_xy_m), worst)
-    pts = np.asarray(seen_from_xy_m, dtype=np.float64)
-    pts = np.broadcast_to(pts, (len(centres_xy_m), *pts.shape[-2:]))
-    u = pts - centres_xy_m[:, None, :]  # (M, K, 2)
-    norm = np.linalg.norm(u, axis=2)
-    local = u @ lean.frame.T  # (M, K, 2): along x̂, ŷ
-    along = np.abs(local[..., 0]) * lean.pitch_sin + np.abs(local[..., 1]) * lean.roll_sin
-    per = np.where(norm > 1e-9, along / np.maximum(norm, 1e-12), worst)
-    return np.asarray(per.max(axis=1), dtype=np.float64)
-
-
-def nearest_on_segment_xy(
-    start_xy_m: F64Array, end_xy_m: F64Array, points_xy_m: F64Array
-) -> F64Array:
-    """The point of the segment start–end (2,) nearest each of the points (M, 2), (M, 2)."""
-    a = np.asarray(start_xy_m, dtype=np.float64)
-    d = np.asarray(end_xy_m, dtype=np.float64) - a
-    length2 = float(d @ d)
-    p = np.asarray(points_xy_m, dtype=np.float64).reshape(-1, 2)
-    t = np.zeros(len(p)) if length2 < 1e-18 else np.clip((p - a) @ d / length2, 0.0, 1.0)
-    return np.asarray(a + t[:, None] * d, dtype=np.float64)
-
-
 def gaps_by_body_m(
     points_m: F64Array,
     tops_m: F64Array,
@@ -272,20 +253,17 @@ def gaps_by_body_m(
     lean: Lean = UPRIGHT,
 ) -> F64Array:
     """Horizontal gap between each body and each solid, (n, M, B) in m, for (n, 3) TCP
-    points: the distance from the solid's axis to the body's leaning footprint (module
-    docstring; |p − p_h|_xy − r_b(z) − ρ_b upright), +∞ where body b passes above solid h."""
+    points: |p − p_h|_xy − r_b(z) − ρ_b' (ρ_b upright), +∞ where body b passes above h."""
     pts = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
     tops = np.asarray(tops_m, dtype=np.float64).reshape(-1, 3)
     radii = np.asarray(radii_m, dtype=np.float64).reshape(-1)
     z_tcp = pts[:, None, None, 2]
-    z_body = z_tcp + _bottoms(stack, lean)[None, None, :]  # (n, 1, B)
+    z_body = z_tcp + lowest_bottoms(stack, lean)[None, None, :]  # (n, 1, B)
     z_top = tops[None, :, None, 2]
     above = np.clip(z_body - z_top, 0.0, None)
     section2 = radii[None, :, None] ** 2 - above**2
     section = np.sqrt(np.clip(section2, 0.0, None))
-    local = (tops[None, :, :2] - pts[:, None, :2]) @ lean.frame.T  # (n, M, 2)
+    dxy = np.linalg.norm(pts[:, None, :2] - tops[None, :, :2], axis=2)[:, :, None]
     leaning = _lean_heights(stack, tops[:, 2] + radii, z_tcp, lean)  # (n, M, B)
-    off_x = np.clip(np.abs(local[..., 0, None]) - leaning * lean.pitch_sin, 0.0, None)
-    off_y = np.clip(np.abs(local[..., 1, None]) - leaning * lean.roll_sin, 0.0, None)
-    gap = np.hypot(off_x, off_y) - section - stack.reaches_m[None, None, :]
+    gap = dxy - section - leaning_reaches(stack, leaning, lean)
     return np.asarray(np.where(section2 > 0.0, gap, np.inf), dtype=np.float64)

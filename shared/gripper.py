@@ -164,6 +164,12 @@ class GripperGeometry(_Frozen):
         if not 0.0 <= opening <= self.max_opening_m:
             raise ValueError(f"opening_m must be in [0, {self.max_opening_m}], got {opening}")
         half_pad = 0.5 * self.pad_height_m
+        across = 0.5 * opening + self.pad_thickness_m
+        boxes = [
+            (0.5 * self.pad_length_m, across),
+            (0.5 * self.finger_width_m, across + self.finger_thickness_m),
+            *((b.half_x_m or math.nan, b.half_y_m or math.nan) for b in self.blocks),
+        ]
         return BodyStack(
             ("pads", "fingers", *(b.name for b in self.blocks)),
             np.array([-half_pad, self.finger_bottom_m, *(b.bottom_m for b in self.blocks)]),
@@ -175,4 +181,5 @@ class GripperGeometry(_Frozen):
                     *(b.reach_m for b in self.blocks),
                 ]
             ),
+            np.array(boxes),
         )

@@ -39,7 +39,7 @@ from services.field_planner.attractive import AttractiveField, attractive_field,
 from services.field_planner.repulsive import Bumps, Obstruction
 from services.field_planner.reshape import BoolArray, motion_direction, reshape
 from shared.arrays import F64Array
-from shared.footprint import UPRIGHT, BodyStack, Lean, grow, nearest_on_segment_xy
+from shared.footprint import UPRIGHT, BodyStack, Lean, grow
 from shared.params import FieldParams
 
 
@@ -135,9 +135,8 @@ def build_field(
     """P for TCP p_E (3,), stationary point O_T (3,) before the μ rule, and the obstructions.
 
     `gripper` is the body stack every solid is grown by (default: a point at the TCP),
-    leaning by up to `lean` (each core then reaches as far as the leaning footprint does
-    towards the point of p_E–O_T nearest the solid and towards O_T); `heading_xy` (2,)
-    gives φ when O_T lies straight above or below p_E (default +x).
+    leaning by up to `lean`; `heading_xy` (2,) gives φ when O_T lies straight above or
+    below p_E (default +x).
     Raises ValueError when a falloff d_h does not exceed its solid's radius plus the reach
     of the gripper's lowest body.
     """
@@ -159,10 +158,7 @@ def build_field(
             )
     tops = np.array([ob.top_m for ob in obs], dtype=np.float64).reshape(-1, 3)
     radii = np.array([ob.radius_m for ob in obs], dtype=np.float64)
-    # The lean counts towards where the step passes nearest each solid, and its end.
-    near = nearest_on_segment_xy(p_e[:2], o_t[:2], tops[:, :2])
-    seen_from = np.stack([near, np.broadcast_to(o_t[:2], near.shape)], axis=1)
-    growth = grow(tops, radii, min(float(p_e[2]), float(o_t[2])), stack, lean, seen_from)
+    growth = grow(tops, radii, min(float(p_e[2]), float(o_t[2])), stack, lean)
     active = growth.active
     falloff = falloffs + growth.extra_m  # d_h measured from the grown core (module docstring)
     centres = tops[active, :2]

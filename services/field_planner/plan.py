@@ -129,23 +129,25 @@ def lean_of_step(
     tcp_arc_m: float | None,
     global_arc_m: float | None,
 ) -> Lean:
-    """The largest lean of the approach axis during the step (`shared.footprint.Lean`),
-    framed by x_E's horizontal direction now (axes (3, 3), columns x, y, z): z_E's
-    horizontal components along and across it now and at Q_G, and along it the cable's
-    pitch |t_z| on S_F from the TCP to O_G (the fingers keep x_E along the cable)."""
-    x = axes[:2, 0]
-    norm = float(np.hypot(x[0], x[1]))
-    x_dir = x / norm if norm > 1e-6 else np.array([1.0, 0.0])
-    frame = np.array([[x_dir[0], x_dir[1]], [-x_dir[1], x_dir[0]]])
-    z_xy = np.stack([axes[:2, 2], quat_axes(q_g)[:2, 2]]) @ frame.T  # (2, 2): along, across
-    along, across = np.abs(z_xy).max(axis=0)
+    """The largest lean of the approach axis during the step (`shared.footprint.Lean`):
+    z_E's horizontal components along and across x_E's horizontal direction, for the TCP
+    now (axes (3, 3), columns x, y, z) and at Q_G, and along it the cable's pitch |t_z| on
+    S_F from the TCP to O_G (the fingers keep x_E along the cable)."""
+    along = across = 0.0
+    for frame in (axes, quat_axes(q_g)):
+        x = frame[:2, 0]
+        norm = float(np.hypot(x[0], x[1]))
+        x_dir = x / norm if norm > 1e-6 else np.array([1.0, 0.0])
+        z = frame[:2, 2]
+        along = max(along, abs(float(z @ x_dir)))
+        across = max(across, abs(float(z[1] * x_dir[0] - z[0] * x_dir[1])))
     if curve is not None and tcp_arc_m is not None and global_arc_m is not None:
         lo, hi = sorted((tcp_arc_m, global_arc_m))
         t = np.asarray(curve.tangent(np.linspace(lo, hi, _PITCH_SAMPLES)), dtype=np.float64)
         t = t.reshape(-1, 3)
-        along = max(float(along), float((np.abs(t[:, 2]) / np.linalg.norm(t, axis=1)).max()))
+        along = max(along, float((np.abs(t[:, 2]) / np.linalg.norm(t, axis=1)).max()))
     scale = min(1.0, (1.0 - 1e-9) / max(float(np.hypot(along, across)), 1e-300))
-    return Lean(float(along) * scale, float(across) * scale, (float(x_dir[0]), float(x_dir[1])))
+    return Lean(along * scale, across * scale)
 
 
 def plan_step(

@@ -26,7 +26,7 @@ import numpy as np
 from services.field_planner.repulsive import Obstruction
 from shared.arrays import F64Array
 from shared.curve import CableCurve
-from shared.footprint import UPRIGHT, BodyStack, Lean, grow, nearest_on_segment_xy
+from shared.footprint import UPRIGHT, BodyStack, Lean, grow
 
 _OUT_OF_CORE_PASSES = 8
 
@@ -85,10 +85,9 @@ def out_of_cores(
     meets it at the lower of the TCP's and the target's heights (`shared.footprint.grow`,
     as the field decides it; the reaches include the field's margin). O_T is pushed
     radially away from the solid's axis (away from the TCP if it sits on the axis); a push
-    out of one core can land in another, so this repeats a few times (the cores recomputed
-    for the moved target); a target that stays inside (between overlapping cores) is
-    returned where the last push left it, and the planner reports no progress towards it.
-    The height is unchanged.
+    out of one core can land in another, so this repeats a few times; a target that stays
+    inside (between overlapping cores) is returned where the last push left it, and the
+    planner reports no progress towards it. The height is unchanged.
     """
     o_t = np.array(target_m, dtype=np.float64)
     if not obstructions:
@@ -96,11 +95,8 @@ def out_of_cores(
     p_e = np.asarray(tcp_position_m, dtype=np.float64)
     tops = np.array([ob.top_m for ob in obstructions])
     radii = np.array([ob.radius_m for ob in obstructions])
-    z_low = min(float(p_e[2]), float(o_t[2]))
+    cores = grow(tops, radii, min(float(p_e[2]), float(o_t[2])), gripper, lean).cores_m
     for _ in range(_OUT_OF_CORE_PASSES):
-        near = nearest_on_segment_xy(p_e[:2], o_t[:2], tops[:, :2])
-        seen_from = np.stack([near, np.broadcast_to(o_t[:2], near.shape)], axis=1)
-        cores = grow(tops, radii, z_low, gripper, lean, seen_from).cores_m
         offsets = o_t[None, :2] - tops[:, :2]
         dist = np.linalg.norm(offsets, axis=1)
         inside = np.flatnonzero(dist < cores)

@@ -8,7 +8,16 @@ import numpy as np
 import pytest
 
 from shared.arrays import F64Array
-from shared.footprint import UPRIGHT, BodyStack, Lean, gaps_by_body_m, grow, meet
+from shared.footprint import (
+    UPRIGHT,
+    BodyStack,
+    Lean,
+    gaps_by_body_m,
+    grow,
+    leaning_reaches,
+    lowest_bottoms,
+    meet,
+)
 from shared.gripper import Block, GripperGeometry
 
 # A gripper whose wrist is wider than its palm, so that each of fingers, palm and wrist
@@ -126,63 +135,62 @@ def test_a_point_gripper_is_the_paper() -> None:
         point.widened(-0.001)
 
 
-def test_a_pitched_gripper_leans_along_the_cable_not_across_it() -> None:
-    """Pitched by θ about y_E, the palm leans out along x_E by L·sin θ: a post ahead comes
-    that much closer, one beside the cable does not."""
+def test_a_pitched_gripper_leans_by_its_boxes_corner() -> None:
+    """Pitched by θ about y_E, the palm box (1.5 × 4.5 cm half sizes) leans out along x_E
+    by L·sin θ, L its top (8 cm): its corner then reaches |(1.5 + 8 sin θ, 4.5)| cm."""
     stack = GripperGeometry().stack()
     theta = math.radians(5.0)
-    lean = Lean(math.sin(theta), 0.0, (1.0, 0.0))
+    lean = Lean(math.sin(theta), 0.0)
     palm = stack.names.index("palm")
-    tops = np.array([[0.3 + 0.07, 0.0, 0.19], [0.3, 0.07, 0.19]])  # ahead, beside
-    radii = np.array([R, R])
+    tops, radii = np.array([[0.37, 0.0, 0.19]]), np.array([R])
     tcp = np.array([[0.3, 0.0, Z_TCP]])
-    upright = gaps_by_body_m(tcp, tops, radii, stack)[0, :, palm]
-    leaning = gaps_by_body_m(tcp, tops, radii, stack, lean)[0, :, palm]
-    drop = stack.reaches_m[palm] * math.sin(theta)
-    reach_up = min(0.08, (0.20 - Z_TCP + drop) / math.cos(theta))  # the palm's top: 8 cm
-    assert reach_up == 0.08
-    assert leaning[0] == pytest.approx(upright[0] - 0.08 * math.sin(theta))
-    assert leaning[1] == pytest.approx(upright[1])
-    seen = grow(tops, radii, Z_TCP, stack, lean, tcp[:, :2])
-    np.testing.assert_allclose(
-        seen.body_cores_m[:, palm],
-        [R + stack.reaches_m[palm] + 0.08 * math.sin(theta), R + stack.reaches_m[palm]],
-    )
-    low = grow(np.array([[0.37, 0.0, 0.145]]), np.array([R]), Z_TCP, stack, lean, tcp[:, :2])
-    # the post's apex 15.5 cm: only the palm's lowest 5.5 − 5 mm (+ the drop) can touch it
-    reach = (0.155 - Z_TCP + drop) / math.cos(theta)
-    section = math.sqrt(R**2 - (Z_TCP + 0.05 * math.cos(theta) - drop - 0.145) ** 2)
+    upright = gaps_by_body_m(tcp, tops, radii, stack)[0, 0, palm]
+    leaning = gaps_by_body_m(tcp, tops, radii, stack, lean)[0, 0, palm]
+    corner = math.hypot(0.015 + 0.08 * math.sin(theta), 0.045)
+    assert upright == pytest.approx(0.07 - R - math.hypot(0.015, 0.045))
+    assert leaning == pytest.approx(0.07 - R - corner)
+    grown = grow(tops, radii, Z_TCP, stack, lean)
+    assert grown.body_cores_m[0, palm] == pytest.approx(R + corner)
+    # A low post meets only the palm's lowest part: L = (apex − z + ρ·sin θ)/cos θ
+    low = grow(np.array([[0.37, 0.0, 0.145]]), np.array([R]), Z_TCP, stack, lean)
+    rho = math.hypot(0.015, 0.045)
+    reach_up = (0.155 - Z_TCP + rho * math.sin(theta)) / math.cos(theta)
+    bottom = Z_TCP + 0.05 * math.cos(theta) - rho * math.sin(theta)
+    section = math.sqrt(R**2 - (bottom - 0.145) ** 2)
     assert low.body_cores_m[0, palm] == pytest.approx(
-        section + stack.reaches_m[palm] + reach * math.sin(theta)
+        section + math.hypot(0.015 + reach_up * math.sin(theta), 0.045)
     )
+    housing = stack.names.index("housing")  # a cylinder: ρ + L·sin θ
+    tall = grow(np.array([[0.37, 0.0, 0.30]]), np.array([R]), Z_TCP, stack, lean)
+    assert tall.body_cores_m[0, housing] == pytest.approx(R + 0.0315 + 0.182 * math.sin(theta))
     assert UPRIGHT.tilt_sin == 0.0
     with pytest.raises(ValueError, match="less than 90°"):
         Lean(0.8, 0.7)
 
 
-def test_every_corner_of_a_turned_palm_lies_in_its_leaning_footprint(
+def test_every_corner_of_a_turned_body_lies_within_its_leaning_reach(
     rng: np.random.Generator,
 ) -> None:
     g = GripperGeometry()
-    palm = g.palm
-    corners = np.array(
-        [[x, y, z] for x in (-0.015, 0.015) for y in (-0.045, 0.045) for z in (0.05, 0.08)]
-    )
-    for _ in range(200):
-        yaw, pitch, roll = rng.uniform(-np.pi, np.pi), *rng.uniform(-0.4, 0.4, size=2)
+    stack = g.stack()
+    boxes = {"palm": (0.015, 0.045, 0.05, 0.08), "fingers": (0.01, 0.014, -0.01, 0.05)}
+    for _ in range(300):
+        yaw, pitch, roll = rng.uniform(-np.pi, np.pi), *rng.uniform(-0.5, 0.5, size=2)
         rot = _rz(yaw) @ _ry(pitch) @ _rx(roll)
         x = rot[:2, 0] / np.linalg.norm(rot[:2, 0])
-        frame = np.array([[x[0], x[1]], [-x[1], x[0]]])
-        along, across = np.abs(frame @ rot[:2, 2])
-        lean = Lean(float(along), float(across), (float(x[0]), float(x[1])))
-        local = (corners @ rot.T)[:, :2] @ frame.T
-        outside = np.hypot(
-            np.clip(np.abs(local[:, 0]) - 0.08 * lean.pitch_sin, 0.0, None),
-            np.clip(np.abs(local[:, 1]) - 0.08 * lean.roll_sin, 0.0, None),
-        )
-        assert outside.max() <= palm.reach_m + 1e-12
-        lowest = (corners @ rot.T)[:, 2].min()
-        assert lowest >= 0.05 * lean.tilt_cos - palm.reach_m * lean.tilt_sin - 1e-12
+        z = rot[:2, 2]
+        lean = Lean(abs(float(z @ x)), abs(float(z[1] * x[0] - z[0] * x[1])))
+        for name, (hx, hy, lo, hi) in boxes.items():
+            corners = np.array(
+                [[sx * hx, sy * hy, h] for sx in (-1, 1) for sy in (-1, 1) for h in (lo, hi)]
+            )
+            moved = corners @ rot.T
+            b = stack.names.index(name)
+            heights = np.full(len(stack.names), max(abs(lo), hi))
+            reach = leaning_reaches(stack, heights, lean)[b]
+            assert np.linalg.norm(moved[:, :2], axis=1).max() <= reach + 1e-12, name
+            lowest = lowest_bottoms(stack, lean)[b]
+            assert moved[:, 2].min() >= lowest - 1e-12, name
 
 
 def _rz(a: float) -> F64Array:

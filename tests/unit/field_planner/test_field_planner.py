@@ -52,19 +52,13 @@ def test_path_keeps_clear_of_an_obstacle_in_the_way(ascending: bool, offset: flo
     q = np.array([math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0])
     r = plan_step(START, q, math.hypot(0.1, dz), None, ob, FieldParams(), GRIPPER)
     assert r.ascending is ascending
-    # Pitched 11° the fingers lean 7 mm towards the obstacle ahead: its region (d_h past
-    # the leaning core) reaches past O_T, 5 cm from its axis, and the field's minimum lies
-    # in its ring, short of O_T (the supervisor's `near_enough` takes such a step).
-    ring = float(r.field.bumps.falloffs_m[0] - r.field.bumps.cores_m[0])
-    assert r.outcome is PlanOutcome.REACHED or (
-        float(np.linalg.norm(r.path_m[-1, :2] - r.target_m[:2])) < ring
-    )
+    assert r.outcome is PlanOutcome.REACHED
     assert worst_gap_m(r.path_m, ob, HALF) >= 0.0
     assert worst_gap_m(r.goal_positions_m, ob, HALF) >= 0.0
-    assert r.clearance_m >= 0.0
+    assert r.clearance_m >= 0.0  # every body, leaning with the 11° pitch
     # the TCP height goes from z_E to z_OT without leaving that band
     assert r.path_m[0, 2] == pytest.approx(START[2])
-    assert r.path_m[-1, 2] == pytest.approx(r.target_m[2], abs=1e-3)
+    assert r.path_m[-1, 2] == pytest.approx(r.target_m[2])
     lo, hi = sorted((START[2], r.target_m[2]))
     # (the falloff ring the path skirts lifts it by a fraction of a millimetre at most)
     assert np.all((r.path_m[:, 2] >= lo - 5e-4) & (r.path_m[:, 2] <= hi + 5e-4))

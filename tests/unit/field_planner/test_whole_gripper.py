@@ -113,25 +113,22 @@ def test_the_clearance_is_the_nearest_body_of_the_whole_stack() -> None:
     assert float(point[0, 0, 0]) == pytest.approx(0.045 - R)
 
 
-def test_a_gripper_pitched_along_the_cable_keeps_farther_from_a_post_ahead_than_beside() -> None:
+def test_a_pitched_gripper_keeps_farther_by_its_leaning_palm() -> None:
     """Pitched 5° about y_E (the fingers along a sagging cable), the palm's top leans out
-    along x_E by up to 8 cm·sin 5° = 7 mm: O_T keeps that much farther from a tall post on
-    the way ahead, and barely farther from one beside the cable."""
+    along x_E by 8 cm·sin 5° = 7 mm: its corner reaches |(1.5 + 0.7, 4.5)| cm, 2.7 mm
+    farther than upright, and O_T keeps that much farther from the tall post."""
     theta = np.radians(5.0)
     pitched = np.array([np.cos(theta / 2), 0.0, np.sin(theta / 2), 0.0])
     start = TCP - np.array([0.04, 0.0, 0.0])
-
-    def kept(post: Obstruction, q: np.ndarray) -> float:
+    post = Obstruction(np.array([0.06, 0.03, TALL_TOP_M]), R)  # O_L 3 cm beside it
+    kept = []
+    for q in (IDENTITY, pitched):
         r = plan_step(start, q, 0.1, None, [post], FieldParams(), GRIPPER)
         assert r.clearance_m >= 0.0
-        return float(np.linalg.norm(r.target_m[:2] - post.top_m[:2]))
-
-    ahead = Obstruction(np.array([0.09, 0.0, TALL_TOP_M]), R)  # O_L 3 cm short of its axis
-    beside = Obstruction(np.array([0.06, 0.03, TALL_TOP_M]), R)  # O_L 3 cm beside it
-    gain_ahead = kept(ahead, pitched) - kept(ahead, IDENTITY)
-    gain_beside = kept(beside, pitched) - kept(beside, IDENTITY)
-    assert 0.005 < gain_ahead <= 0.08 * np.sin(theta) + 1e-9
-    assert 0.0 <= gain_beside < 0.5 * gain_ahead
+        kept.append(float(np.linalg.norm(r.target_m[:2] - post.top_m[:2])))
+    corner = np.hypot(0.015 + 0.08 * np.sin(theta), 0.045)
+    assert kept[0] == pytest.approx(R + PALM + MARGIN_M)
+    assert kept[1] == pytest.approx(R + corner + MARGIN_M)
 
 
 def test_the_lean_of_a_step_is_read_off_the_poses_and_the_cables_pitch() -> None:
@@ -151,7 +148,6 @@ def test_the_lean_of_a_step_is_read_off_the_poses_and_the_cables_pitch() -> None
         ]
     )
     lean = lean_of_step(quat_axes(turned), q_g, None, None, None)
-    assert lean.x_dir == pytest.approx((np.cos(yaw), np.sin(yaw)))
     assert lean.pitch_sin == pytest.approx(np.sin(pitch))
     assert lean.roll_sin == pytest.approx(0.0, abs=1e-12)
     s = np.linspace(0.0, 0.2, 41)

@@ -90,8 +90,8 @@ def test_the_footprints_never_say_clear_where_the_bodies_touch() -> None:
         mujoco.mj_forward(model, data)
         rot = data.xmat[model.body("tcp").id].reshape(3, 3)
         x = rot[:2, 0] / np.linalg.norm(rot[:2, 0])
-        along, across = np.abs(np.array([[x[0], x[1]], [-x[1], x[0]]]) @ rot[:2, 2])
-        lean = Lean(float(along), float(across), (float(x[0]), float(x[1])))
+        lean_xy = rot[:2, 2]  # z_E's horizontal part
+        lean = Lean(abs(float(lean_xy @ x)), abs(float(lean_xy[1] * x[0] - lean_xy[0] * x[1])))
         stack = upright
         gaps = gaps_by_body_m(tcp[None, :], tops, radii, stack, lean)[0, 0]
         for body, geom in names.items():
