@@ -1,5 +1,5 @@
-"""The cell file (deploy/cells/*.yaml): which drivers, where the devices are, tool, gripper and
-workspace.
+"""The cell file (deploy/cells/*.yaml): drivers, where the devices are, tool, gripper,
+workspace, board.
 
 Credentials never appear in the file: it names an environment variable (`password_env`) or
 a file (`password_file`, e.g. a systemd credential under $CREDENTIALS_DIRECTORY) that holds
@@ -20,6 +20,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from shared.errors import ConfigError
 from shared.gripper import GripperGeometry
+from shared.scene import BoardPose
+from shared.strict_yaml import describe, load_yaml
 
 
 class _Model(BaseModel):
@@ -161,12 +163,14 @@ class Workspace(_Model):
 
 
 class CellConfig(_Model):
-    """One cell file."""
+    """One cell file. `board`: where a scene drawn in its board's frame lies when the scene
+    says `board: cell` (a scene's own board pose overrides it)."""
 
     name: str
     robot: RobotCell
     tactile: TactileCell
     workspace: Workspace
+    board: BoardPose | None = None
 
 
 def gripper_of(path: Path | None) -> GripperGeometry:
@@ -178,11 +182,11 @@ def gripper_of(path: Path | None) -> GripperGeometry:
 def load_cell(path: Path) -> CellConfig:
     """Read and check a cell file; ConfigError naming the file and the field."""
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = load_yaml(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read cell file: {exc.strerror}") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from None
+        raise ConfigError(f"{path}: not valid YAML: {describe(exc)}") from None
     try:
         return CellConfig.model_validate(data)
     except ValidationError as exc:

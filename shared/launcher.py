@@ -27,9 +27,11 @@ import time
 from collections.abc import AsyncIterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import IO
 
 import zenoh
 
+from shared.runtime import EXIT_CONFIG, EXIT_FAILURE
 from shared.service_table import ServiceSpec
 from shared.zenoh_config import router_config
 
@@ -59,6 +61,10 @@ class Child:
 class LaunchError(RuntimeError):
     """A service did not come up, or crashed more often than its limit."""
 
+    def __init__(self, reason: str, exit_code: int = EXIT_FAILURE) -> None:
+        super().__init__(reason)
+        self.exit_code = exit_code  # EXIT_CONFIG: a service refused its settings
+
 
 class Launcher:
     """Supervises the router and the service processes of one cell."""
@@ -75,6 +81,7 @@ class Launcher:
         child_env: Mapping[str, Mapping[str, str]] | None = None,
         external_router: str | None = None,
         command_prefix: Sequence[str] = (),
+        log_dir: Path | None = None,
     ) -> None:
         if (port is None) == (external_router is None):
             raise ValueError("give either a port for the in-process router or external_router")
@@ -88,6 +95,8 @@ class Launcher:
         self.external_router = external_router
         self.endpoint = external_router or f"tcp/127.0.0.1:{port}"
         self.command_prefix = tuple(command_prefix)
+        # Each service's output goes to log_dir/<service>.log (None: this process's own).
+        self.log_dir = log_dir
         self.extra_env = dict(extra_env or {})
         self.ready_timeout_s = ready_timeout_s
         # A router configuration listening on self.endpoint (None: open, no auth), and
@@ -100,6 +109,7 @@ class Launcher:
         # command prefix (another namespace) gets a socket file in a private directory.
         self._notify_dir: tempfile.TemporaryDirectory[str] | None = None
         self._failed: str | None = None
+        self.exit_code = 0  # of run(): EXIT_CONFIG when a service refused its settings
         self._wake = asyncio.Event()
         self.up = asyncio.Event()  # set once every service has sent READY=1
 
@@ -150,20 +160,35 @@ class Launcher:
         self._close_socket(child)
         self._listen(child, env["NOTIFY_SOCKET"])
         child.starts += 1
-        child.process = await asyncio.create_subprocess_exec(
-            *self.command_prefix,
-            sys.executable,
-            *child.spec.argv,
-            env=env,
-            preexec_fn=_die_with_parent,
-        )
+        with contextlib.ExitStack() as files:
+            out: int | IO[bytes] | None = None
+            if self.log_dir is not None:
+                self.log_dir.mkdir(parents=True, exist_ok=True)
+                out = files.enter_context((self.log_dir / f"{child.spec.name}.log").open("ab"))
+            child.process = await asyncio.create_subprocess_exec(
+                *self.command_prefix,
+                sys.executable,
+                *child.spec.argv,
+                env=env,
+                stdout=out,
+                stderr=out,
+                preexec_fn=_die_with_parent,
+            )
         log.info("started", extra={"service": child.spec.name, "pid": child.process.pid})
-        try:
-            await asyncio.wait_for(child.ready.wait(), self.ready_timeout_s)
-        except TimeoutError:
-            raise LaunchError(
-                f"{child.spec.name} sent no READY=1 within {self.ready_timeout_s} s"
-            ) from None
+        ready = asyncio.create_task(child.ready.wait())
+        exited = asyncio.create_task(child.process.wait())
+        await asyncio.wait(
+            {ready, exited}, timeout=self.ready_timeout_s, return_when=asyncio.FIRST_COMPLETED
+        )
+        ready.cancel()
+        exited.cancel()
+        if not child.ready.is_set():
+            code = child.process.returncode
+            if code is None:
+                raise LaunchError(
+                    f"{child.spec.name} sent no READY=1 within {self.ready_timeout_s} s"
+                )
+            raise LaunchError(_exited(child.spec.name, code) + " before it was ready", code)
         log.info("ready", extra={"service": child.spec.name, "pid": child.process.pid})
 
     async def _watch(self, child: Child) -> None:
@@ -177,6 +202,9 @@ class Launcher:
             now = time.monotonic()
             child.restarts = [t for t in child.restarts if now - t < child.spec.restart_window_s]
             log.warning("exited", extra={"service": child.spec.name, "code": code})
+            if code == EXIT_CONFIG:  # its settings will not change by a restart
+                self._fail(_exited(child.spec.name, code), code)
+                return
             if len(child.restarts) >= child.spec.restart_limit:
                 self._fail(f"{child.spec.name} crashed {len(child.restarts) + 1} times")
                 return
@@ -192,15 +220,21 @@ class Launcher:
         try:
             await self._start(child)
         except LaunchError as exc:
-            self._fail(str(exc))
+            self._fail(str(exc), exc.exit_code)
             return False
         return True
 
-    def _fail(self, reason: str) -> None:
+    def _fail(self, reason: str, code: int = EXIT_FAILURE) -> None:
         log.error("giving up", extra={"reason": reason})
         if self._failed is None:
             self._failed = reason
+            self.exit_code = EXIT_CONFIG if code == EXIT_CONFIG else EXIT_FAILURE
         self._wake.set()
+
+    @property
+    def failure(self) -> str | None:
+        """Why the cell went down on its own (None: it did not, or was stopped)."""
+        return self._failed
 
     async def _stop(self, child: Child) -> None:
         child.stopping = True
@@ -217,7 +251,8 @@ class Launcher:
         self._close_socket(child)
 
     async def run(self, stop: asyncio.Event) -> int:
-        """Bring the cell up, supervise it until `stop` is set, bring it down; exit code."""
+        """Bring the cell up, supervise it until `stop` is set, bring it down; exit code
+        (0; EXIT_CONFIG when a service refused its settings; else 1 for a failure)."""
         if self.external_router is None:
             conf = (
                 self.router_conf if self.router_conf is not None else router_config([self.endpoint])
@@ -239,11 +274,10 @@ class Launcher:
             stop_task.add_done_callback(lambda _: self._wake.set())
             await self._wake.wait()
             stop_task.cancel()
-            if self._failed is not None:
-                code = 1
-        except LaunchError as exc:
-            log.error("bring-up failed", extra={"reason": str(exc)})
-            code = 1
+            code = self.exit_code
+        except LaunchError as exc:  # logged as "giving up"
+            self._fail(str(exc), exc.exit_code)
+            code = self.exit_code
         finally:
             for child in self.children.values():
                 child.stopping = True  # no restarts from here on
@@ -259,6 +293,11 @@ class Launcher:
                 self._notify_dir.cleanup()
                 self._notify_dir = None
         return code
+
+
+def _exited(name: str, code: int) -> str:
+    what = " (bad configuration: see its log)" if code == EXIT_CONFIG else ""
+    return f"{name} exited with code {code}{what}"
 
 
 def free_port() -> int:

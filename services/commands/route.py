@@ -6,7 +6,14 @@ prints it, saves a picture of the executed TCP path over the scene (from above a
 the side, like the bottom row of the paper's Figure 9) and exits 0 only when routed and the
 simulated cell's truth agrees that every intermediate clip holds the hose (the supervisor
 checks by touch that the cable is still beside a clip it has filled, which a clip that
-missed the cable does not fail).
+missed the cable does not fail). Exit status: 0 routed and holding, 1 not routed, 2 bad
+input (a scene, cell file or output path; a service refusing its settings), 3 the route could
+not run (the cell did not come up, no summary within --timeout-s).
+
+Before anything starts, the scene is placed in the cell (a board-frame scene by its own
+board pose, else by the cell file's `board`) and refused, exit code 2 and one line naming
+the clip, when its route would take the TCP out of the cell's workspace box
+(`workspace_check`).
 """
 
 from __future__ import annotations
@@ -15,7 +22,6 @@ import argparse
 import asyncio
 import contextlib
 import json
-import sys
 import tempfile
 import time
 from asyncio import FIRST_COMPLETED
@@ -26,10 +32,21 @@ from typing import Any
 import numpy as np
 import yaml
 
+from services.commands.cell_room import default_cell, refusal
+from services.commands.exit_codes import (
+    EXIT_BAD_INPUT,
+    EXIT_DONE,
+    EXIT_FAILED,
+    code_for,
+    fail,
+)
+from services.commands.outputs import output_file, picture_file
 from shared import keys
+from shared.abort_reasons import AbortReason
 from shared.bus import Subscription, ZenohBus
-from shared.errors import BusError, SceneError
-from shared.launcher import Launcher, free_port
+from shared.cell_config import load_cell
+from shared.errors import BusError, ConfigError
+from shared.launcher import Launcher, LaunchError, free_port
 from shared.logs import setup_logging
 from shared.messages import (
     MotionStatus,
@@ -93,13 +110,17 @@ async def route_once(
     on_status: Callable[[ZenohBus, RoutingStatus], None] | None = None,
     specs: Sequence[ServiceSpec] = SERVICE_TABLE,
     on_up: Callable[[Launcher, ZenohBus], Awaitable[None]] | None = None,
+    log_dir: Path | None = None,
+    ready_timeout_s: float = 30.0,
 ) -> tuple[RouteSummary, SimTruth | None]:
     """Bring the graph up on a free port, route `scene`, bring it down.
 
     `env` is added to every service's environment (e.g. RECORDER_OUTPUT_DIR);
     `on_status` sees every RoutingStatus while the route runs (fault-injection tests);
     `specs` are the services to run (the whole table by default); `on_up` runs once the
-    cell is up, before the route starts (e.g. to start fault injection).
+    cell is up, before the route starts (e.g. to start fault injection); `log_dir` takes
+    every service's output (None: this process's stderr); `ready_timeout_s` is how long a
+    service may take to come up.
     """
     with tempfile.TemporaryDirectory(prefix="cableroute-") as tmp:
         scene_file = Path(tmp) / "scene.yaml"
@@ -110,14 +131,17 @@ async def route_once(
             cell=cell,
             port=port,
             extra_env={"CABLEROUTE_SCENE_FILE": str(scene_file), **(env or {})},
+            log_dir=log_dir,
+            ready_timeout_s=ready_timeout_s,
         )
         stop = asyncio.Event()
         cell_task = asyncio.create_task(launcher.run(stop))
         try:
             up = asyncio.create_task(launcher.up.wait())
             await asyncio.wait({up, cell_task}, return_when=asyncio.FIRST_COMPLETED)
-            if cell_task.done():
-                raise BusError("the cell did not come up")
+            if cell_task.done():  # it went down before it was up
+                why = f"the cell did not come up: {launcher.failure}"
+                raise LaunchError(why, cell_task.result())
             bus = await ZenohBus.open(client_config([launcher.endpoint]))
             try:
                 summaries = bus.subscribe(
@@ -169,7 +193,8 @@ def _supervisor_lost(route_id: str) -> RouteSummary:
     return RouteSummary(
         route_id=route_id,
         outcome="aborted",
-        reason="a service missing or stale: the routing supervisor went away mid-route",
+        cause=AbortReason.SERVICE_MISSING,
+        reason=f"{AbortReason.SERVICE_MISSING}: the routing supervisor went away mid-route",
         clips_inserted=(),
         collisions=0,
         max_bending_strain=0.0,
@@ -253,25 +278,42 @@ def summary_dict(summary: RouteSummary) -> dict[str, Any]:
 
 def _run(args: argparse.Namespace) -> int:
     setup_logging("route", "WARNING", "text")
-    try:
-        scene = with_overrides(load_scene(args.scenario), args)
-    except SceneError as exc:
-        print(exc, file=sys.stderr)
-        return 2
     specs: Sequence[ServiceSpec] = SERVICE_TABLE
     env: dict[str, str] = {}
-    if args.hardware_drivers is not None:
-        # The gateways on their hardware drivers against sim_devices' fakes, all placed
-        # by that one cell file (its RWS password comes from CABLEROUTE_RWS_PASSWORD).
-        specs = HARDWARE_SIM_TABLE
-        env["CABLEROUTE_CELL_FILE"] = str(Path(args.hardware_drivers).resolve())
+    try:
+        cell = load_cell(Path(args.cell or args.hardware_drivers or default_cell()))
+        scene = with_overrides(load_scene(args.scenario, cell.board), args)
+        json_file = None if args.json is None else output_file(args.json)
+        picture = picture_file(args.plot or f"route-{scene.name}.png")
+        if args.hardware_drivers is not None:
+            # The gateways on their hardware drivers against sim_devices' fakes, all placed
+            # by that one cell file (its RWS password comes from CABLEROUTE_RWS_PASSWORD).
+            specs = HARDWARE_SIM_TABLE
+            env["CABLEROUTE_CELL_FILE"] = str(Path(args.hardware_drivers).resolve())
+    except ConfigError as exc:  # a SceneError is one
+        return fail("route", exc, EXIT_BAD_INPUT)
+    why = refusal(scene, cell)
+    if why is not None:
+        return fail(
+            "route", f"refused: scene {scene.name} in cell {cell.name}: {why}", EXIT_BAD_INPUT
+        )
+    log_dir = Path(
+        args.log_dir or f"recordings/logs/route-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}"
+    )
     try:
         summary, truth = asyncio.run(
-            route_once(scene, args.strategy, timeout_s=args.timeout_s, specs=specs, env=env)
+            route_once(
+                scene,
+                args.strategy,
+                timeout_s=args.timeout_s,
+                specs=specs,
+                env=env,
+                log_dir=log_dir,
+            )
         )
-    except (BusError, TimeoutError) as exc:
-        print(f"route failed to run: {exc}", file=sys.stderr)
-        return 1
+    except (BusError, LaunchError, TimeoutError) as exc:
+        why = f"the route failed to run: {exc} (service logs in {log_dir})"
+        return fail("route", why, code_for(exc))
     total = len(scene.clips) - 2
     print(
         f"outcome            {summary.outcome}" + (f" ({summary.reason})" if summary.reason else "")
@@ -285,14 +327,15 @@ def _run(args: argparse.Namespace) -> int:
     print(f"max bending strain {summary.max_bending_strain:.4f}")
     print(f"steps              {summary.steps}")
     print(f"compute / motion   {summary.compute_s:.2f} s / {summary.motion_s:.2f} s")
-    if args.json:
-        Path(args.json).write_text(json.dumps(summary_dict(summary), indent=1))
-    picture = args.plot or f"route-{scene.name}.png"
+    if json_file is not None:
+        json_file.write_text(json.dumps(summary_dict(summary), indent=1))
     from services.commands.route_plot import plot_route
 
-    plot_route(scene, summary, truth, picture)
+    plot_route(scene, summary, truth, str(picture))
     print(f"picture            {picture}")
-    return 0 if summary.outcome == "routed" and held == summary.clips_inserted else 1
+    print(f"service logs       {log_dir}")
+    routed = summary.outcome == "routed" and held == summary.clips_inserted
+    return EXIT_DONE if routed else EXIT_FAILED
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -303,6 +346,17 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--json", help="write the summary as JSON here")
     p.add_argument("--plot", help="picture file (default route-<scene>.png)")
     p.add_argument("--timeout-s", type=float, default=600.0)
+    p.add_argument(
+        "--log-dir",
+        help="every service's log goes here (default recordings/logs/route-<UTC time>)",
+    )
+    p.add_argument(
+        "--cell",
+        metavar="CELL_FILE",
+        help="the cell file whose workspace box the route must stay in and whose board pose "
+        "places a scene drawn in its board's frame with `board: cell` (default: the "
+        "--hardware-drivers file, else the simulated cell's, deploy/cells/sim.yaml)",
+    )
     p.add_argument(
         "--hardware-drivers",
         metavar="CELL_FILE",

@@ -132,9 +132,9 @@ def test_a_pitched_gripper_keeps_farther_by_its_leaning_palm() -> None:
 
 
 def test_the_lean_of_a_step_is_read_off_the_poses_and_the_cables_pitch() -> None:
-    from services.field_planner.path import quat_axes
     from services.field_planner.plan import lean_of_step
     from shared.curve import CableCurve
+    from shared.rotations import matrix as quat_axes
 
     yaw = 0.5
     turned = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])

@@ -9,8 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from services.sim_cell.mjcf import scene_model
-from services.sim_cell.world import _geom_codes
+from services.sim_cell.contacts import geom_kinds as _geom_codes
+from services.sim_cell.mjcf.cell import scene_model
 from shared.footprint import Lean, gaps_by_body_m
 from shared.gripper import Block, GripperGeometry
 

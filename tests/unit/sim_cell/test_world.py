@@ -11,15 +11,10 @@ import math
 import numpy as np
 import pytest
 
-from services.sim_cell.world import (
-    CableCaptured,
-    CableLeftClip,
-    Collision,
-    SimWorld,
-    cell_integrals,
-    quat_to_zyx,
-    zyx_to_quat,
-)
+from services.sim_cell.events import CableCaptured, CableLeftClip, Collision
+from services.sim_cell.taxels import TAXEL_SIGMA_M, cell_integrals
+from services.sim_cell.world import SimWorld
+from shared import rotations
 from shared import tactile_layout as tl
 from shared.gripper import GripperGeometry
 from shared.scene import load_scene
@@ -39,11 +34,6 @@ GRIPPER = GripperGeometry()
 def _centroid_z(image: np.ndarray) -> float:
     """Force-weighted z (m, in {E}) of a (5, 4) pad image."""
     return float(np.sum(image * tl.taxel_z_m()[None, :]) / np.sum(image))
-
-
-def test_zyx_round_trip() -> None:
-    angles = np.array([0.7, -0.3, 0.2])
-    assert quat_to_zyx(zyx_to_quat(angles)) == pytest.approx(angles, abs=1e-12)
 
 
 def test_taxel_cell_shares_sum_to_one_far_from_the_edges() -> None:
@@ -85,7 +75,8 @@ def test_gripper_slides_20cm_along_the_hose_without_it_passing_through_a_pad() -
             np.abs(hose[:, 2]) < 0.5 * GRIPPER.pad_height_m
         )
         assert np.any(between), "no hose vertex between the pads"
-        half = world.data.qpos[world._finger_qadr]
+        assert world.fingers is not None
+        half = world.fingers.positions_m()
         y = hose[between, 1]
         worst_gap = min(worst_gap, float(np.min(np.minimum(y + half[0], half[1] - y))))
     end, _ = world.tcp_pose()
@@ -94,7 +85,7 @@ def test_gripper_slides_20cm_along_the_hose_without_it_passing_through_a_pad() -
     assert worst_gap > 0.003
     # Averaged over 10 ms frames (5 samples with the default sampling every 2 steps), each
     # pad's image always holds at least 40 % of the 1 N pinch (the image itself loses
-    # ~17 % off the pad ends; single steps of a slide can lose a pad's contact).
+    # 8 % off the pad ends; single steps of a slide can lose a pad's contact).
     assert weakest > 0.4
     assert float(np.abs(world.edge_strain()).max()) < 0.006
 
@@ -106,10 +97,19 @@ def test_pinch_image_carries_the_pinch_force() -> None:
     world.step(100)
     image = world.pad_forces()
     assert image.shape == tl.SHAPE
-    # Contacts at the pad's ends lose the part of their 2 mm spread that falls off the
-    # 20 mm taxel area, so the image holds a little less than the 1 N pinch.
+    # The straight hose presses evenly along the pad's length L = 20 mm, which the taxels
+    # cover, at z = 0. Spread by σ = 2 mm, a uniform line load on [−L/2, L/2] keeps
+    # (1/L)∫[Φ((L/2 − c)/σ) − Φ((−L/2 − c)/σ)] dc = erf(L/σ√2) − (2σ/L)(1 − e^(−L²/2σ²))/√(2π)
+    # = 0.920 on the taxels along x, and erf(8 mm/σ√2) = 0.9999 along z. The force-limited
+    # finger holds the 1 N pinch to 0.1 % in this window; 1 % also covers the 0.5 mm
+    # midpoint rule of the line (0.02 %).
+    s, length = TAXEL_SIGMA_M, GRIPPER.pad_length_m
+    along_x = math.erf(length / (s * math.sqrt(2))) - (2 * s / length) * (
+        1 - math.exp(-(length**2) / (2 * s**2))
+    ) / math.sqrt(2 * math.pi)
+    along_z = math.erf(0.5 * GRIPPER.pad_height_m / (s * math.sqrt(2)))
     totals = image.sum(axis=(1, 2))
-    assert np.all((totals > 0.75) & (totals <= 1.0))
+    assert totals == pytest.approx([along_x * along_z] * 2, rel=0.01)
     assert totals[0] == pytest.approx(totals[1], rel=0.02)
     # The hose runs along x at the pad centre: every column is pressed, rows 1–2 most.
     assert np.all(image[:, :, 1:3].sum(axis=2) > image[:, :, [0, 3]].sum(axis=2))
@@ -272,7 +272,7 @@ def test_pulling_harder_than_the_retention_force_takes_the_hose_out() -> None:
 def test_tcp_follows_a_linear_move_at_the_speed_limit_and_reaches_the_pose() -> None:
     world = SimWorld(straight_scene(), GRIPPER, rng=None, tcp_start_m=(0.3, 0.2, 0.3), settle_s=0)
     start, _ = world.tcp_pose()
-    goal_q = zyx_to_quat(np.array([0.4, 0.1, 0.0]))
+    goal_q = rotations.from_zyx(np.array([0.4, 0.1, 0.0]))
     goal = start + np.array([0.15, 0.0, 0.0])
     world.move_linear(goal, goal_q, 0.15)  # 1.0 s by distance, 0.41 s by angle
     world.step(500)
