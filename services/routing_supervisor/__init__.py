@@ -1,13 +1,13 @@
 """The routing supervisor: the loop of the paper's Figure 6, from touch to clipping.
 
-Pure modules (numpy, scipy and `shared` types only; no time, logging or I/O):
+Shell (the service's I/O), one idea per module: `app` (wiring, watchers, the route server),
+`procedure` (the Figure 6 steps, the only writer of a `Route`), `transitions` (the current
+state and its publication), `inputs` (freshness and HOLD), `robot_link` (commands to the
+robot gateway, the motion guard, aborts), `requests` (shape estimator and field planner),
+`skill` (the clipping skill's motions).
 
-- `touch`: the local shape (α, q, γ) from the two pads' calibrated taxel images, and the
-  lost / one-sided / pinched outcomes;
-- `closing`: the closing procedure that finds the finger distance D, one step at a time;
-- `alignment`: the compensation of q, then α, then γ, as new TCP poses;
-- `lookahead`: Δχ of the paper's equation (2), with W̄_c near a clip and its cap;
-- `progress`: ΔS, the distance travelled along the cable, and the arc left to the clip;
-- `clipping`: the poses of the scripted clipping skill;
-- `pose`: the TCP pose type (position in m, quaternion (w, x, y, z)) they share.
+Pure (numpy, scipy and `shared` types only; no time, logging or I/O): `route` (a route's
+bookkeeping and its rules), `machine` (states and transitions), `touch` (α, q, γ), `closing`
+(finding D), `alignment`, `lookahead` (Δχ), `progress` (ΔS), `clipping` (the skill's
+poses), `near_target`, `retention`, `waypoints`, `pose`.
 """

@@ -1,53 +1,13 @@
 """The scripted clipping skill's poses (paper §V): approach above the clip, then insert.
 
-Clipping runs without the potential field. The fingers have closed firmly on the cable
-`grasp_before_m` of arc before the clip (the field brings them to within a short slide of
-there: a clip's repulsion keeps the TCP out of its neighbourhood, so the gripper cannot
-reach past a clip the cable runs close to). The stretch ahead of the fingers is then laid
-into the clip: the TCP goes through
-
-1. `lift` (only when the TCP is below the approach height and `lift_first` is set): straight
-   up to the approach height, orientation unchanged, so that the move over to the clip
-   does not sweep through it;
-2. `approach`: `approach_height_m` above the insertion point, in the clipping orientation;
-   the insertion point is p_i − grasp_before_m·x_E, so that the held stretch, running on
-   along x_E, reaches the clip point after the `grasp_before_m` of cable between them;
-3. `insert`: down to the insertion point, at the clip's height (with a zig-zag, both this
-   and `approach` `sweep_bias_m` beside the clip's axis: see below);
-4. `press 1` … `press n` (`sweep_passes` of them), then `centre`, with the fingers back
-   at D (`loose`: no longer squeezing it, the cable slips between the pads below a clip's
-   retention force, so once the clip has taken it the moves on cannot pull it out again;
-   squeezed, they did, in the simulated cell; the supervisor's force limit at D,
-   `press_force_n`, is above what the free stretch springing back pushes with, since at
-   2.2 N it pushed them open and slipped out from between them): on down to
-   `press_depth_m` below the clip's height in a zig-zag across the clip's axis, ∓`sweep_m`
-   to either side in turn, and back to the axis at the bottom. The TCP goes below the
-   clip's height because the free stretch leaves the pads pitched up (they hold it between
-   two flat faces, which resist turning in their plane only by friction); it zig-zags
-   because where the free stretch lands across the clip is known to a few millimetres only
-   (the pads' compliance lets it turn, and it bends back towards where it lay): a channel
-   catches a cable pressed down into it and moved across its mouth, as when a person clips
-   a hose. The zig-zag, and the approach and insertion poses above it, are centred
-   `sweep_bias_m` off the axis, away from the side the TCP grasped the cable on: the free
-   stretch springs back towards where it lay (by 2 to 9 mm in the simulated cell), and the
-   more so with the fingers loose. (Inserted on the axis, the firmly held stretch came down
-   to the clip's height 4 to 9 mm to the side it had lain on, outside the simulated clip's
-   4 mm, and the zig-zag after it dragged it on below the clip.) `centre` is back on
-   the axis, so that the fingers, opened, lift clear of the jaws either side. With
-   `sweep_passes` = 0, `insert` goes straight to the bottom, on the axis.
-
-Clipping orientation: x_E along the clip's axis (cos θ_i, sin θ_i, 0), so that the held
-stretch of cable lies in the clip; z_E straight up (the wrist above the fingertips,
-inserting from above onto a horizontal clip); y_E = z_E × x_E. Of the two headings ±u_i,
-the one that keeps y_E on the same side as the current y_E is used (y_E·y_E,now ≥ 0), so
-the fingers do not swap sides and the cable is not twisted; with a level TCP sliding
-forwards, that is also the heading closest to the current x_E. If the current y_E is
-vertical (no side to keep), the heading closest to the current x_E is used.
-
-The supervisor sets `grasp_before_m` so that the fingers' front edge, half a finger ahead of
-the TCP, stays a few millimetres outside the clip's enclosing cylinder of radius r_i,
-whichever way the clip turns (30 mm for the scenes' 1.5 cm clips); ΔS's error of a few
-millimetres then cannot put a finger on the clip.
+From the grasp `grasp_before_m` of arc before clip i, the TCP goes through `lift` (up to
+the approach height, if below it), `approach` (`approach_height_m` above the insertion
+point p_i − grasp_before_m·x_E), `insert` (down to it), `press 1` … `press n` (a zig-zag
+±`sweep_m` across the axis down to `press_depth_m` below the clip, fingers `loose` at D)
+and `centre` (back on the axis at the bottom); the zig-zag and the poses above it are
+centred `sweep_bias_m` off the axis, away from the side the cable was grasped on.
+Clipping orientation: x_E = ±u_i (the sign that keeps y_E on its side), z_E up.
+Why each pose is so: docs/routing-supervisor.md, the clipping skill.
 """
 
 from __future__ import annotations
@@ -59,6 +19,7 @@ import numpy as np
 
 from services.routing_supervisor.pose import TcpPose
 from shared.arrays import F64Array
+from shared.curve import CableCurve
 from shared.params import GripperGeometry
 from shared.scene import Clip
 
@@ -71,10 +32,9 @@ GRASP_CLEARANCE_M = 0.005
 def grasp_before_m(
     clip: Clip, gripper: GripperGeometry, clearance_m: float = GRASP_CLEARANCE_M
 ) -> float:
-    """Arc (m) from the grasp point to `clip`: the fingers' front edge, half a finger (or
-    pad) ahead of the TCP, stays `clearance_m` outside the clip's enclosing cylinder,
-    whatever way the clip turns (24 mm, 5 mm from the jaws along the axis, was less than
-    ΔS's error: a pad touched a clip turned 19° to the cable)."""
+    """Arc (m) from the grasp point to `clip`: r_i + half a finger (or pad) + `clearance_m`,
+    so the fingers' front edge stays outside the clip's enclosing cylinder whatever way the
+    clip turns."""
     half = 0.5 * max(gripper.finger_width_m, gripper.pad_length_m)
     return clip.radius_m + half + clearance_m
 
@@ -177,3 +137,33 @@ def clipping_poses(
         steps.append(at(f"press {k}", point - depth * _UP + side * across, True))
     steps.append(at("centre", bottom, True))  # on the axis: the open fingers clear the jaws
     return tuple(steps)
+
+
+def clearing_poses(
+    clip: Clip,
+    tcp: TcpPose,
+    x_axis: F64Array,
+    over_m: float,
+    clear_after_m: float,
+    curve: CableCurve | None = None,
+) -> tuple[TcpPose, TcpPose, TcpPose]:
+    """After an insertion, with the fingers open: `lift` to `over_m` above the clip point,
+    on `above` the regrasp pose, down to `regrasp`, `clear_after_m` past the clip.
+
+    Without `curve`, the regrasp pose is on the clip's axis along x_axis (3,), the clipping
+    heading, in the current orientation; with S_F, on the cable `clear_after_m` of arc past
+    its point closest to the clip, heading along it (the side of x_axis), z_E up.
+    """
+    clip_point = np.asarray(clip.position_m, dtype=np.float64)
+    over = clip_point[2] + over_m
+    lift = TcpPose(np.array([*tcp.position_m[:2], over]), tcp.quat_wxyz)
+    regrasp = TcpPose(clip_point + clear_after_m * x_axis, tcp.quat_wxyz)
+    if curve is not None:
+        arc = curve.closest_arc(clip_point) + clear_after_m
+        tangent = curve.tangent(arc)
+        heading = np.array([tangent[0], tangent[1], 0.0])
+        heading /= np.linalg.norm(heading)
+        heading = heading if float(heading @ x_axis) >= 0.0 else -heading
+        regrasp = TcpPose.from_axes(curve.point(arc), heading, _UP)
+    above = TcpPose(np.array([*regrasp.position_m[:2], over]), regrasp.quat_wxyz)
+    return lift, above, regrasp

@@ -1,13 +1,8 @@
 """Whether the estimated rest shape would pull the cable out of a clip (pure).
 
-A clip's retention force is what it takes to pull the cable out through the channel's
-mouth: upwards, for the clips of this cell (filled from above, as the clipping skill does,
-and as the simulated cell releases them). Along the clip's axis the cable slides in the
-channel, and across it the jaws hold it, whatever the force; so only the +z part of the
-cable's pull on the clip counts. A stiff cable between two clips close together is a
-column squeezed or stretched by a few newtons whatever its slack (a 17 cm span of the
-E = 1e8 Pa tube buckles at about 19 N): comparing the whole force with the retention
-force called every such span pulled out.
+Only the upward (+z) part of the cable's pull on a clip counts against its retention force:
+the clips of this cell are filled from above and release upwards; along the axis the cable
+slides in the channel and across it the jaws hold it (docs/routing-supervisor.md, retention).
 """
 
 from __future__ import annotations

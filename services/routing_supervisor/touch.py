@@ -1,67 +1,19 @@
 """The local shape of the grasped cable, α, q and γ, from the two pads' taxels (paper §III).
 
-Input: a calibrated taxel image, (2, 5, 4) float64, force-like and ≥ 0 (N per taxel in the
-simulated cell), laid out as `shared.tactile_layout` says: [pad, i along x_E, j along z_E],
-pad 0 on the −y side of {E}, pad 1 on the +y side, 4 mm pitch, the TCP at the pads' centre.
+Input: a calibrated taxel image (2, 5, 4) float64, ≥ 0 (N per taxel in the simulated cell),
+laid out as `shared.tactile_layout` says: [pad, i along x_E, j along z_E], pad 0 on the −y
+side of {E}, 4 mm pitch, the TCP at the pads' centre. All three in {E}:
 
-Definitions (all in {E}; the cable's local direction there is d):
+- q (m): where the pressed line crosses x = 0, along z_E from the pad centre;
+- α (rad): the line's inclination in the pads' x–z plane, along (cos α, 0, −sin α);
+- γ (rad): the cable's turn in the x–y plane, d ∝ (cos γ, sin γ, ·), > 0 towards +y_E.
 
-- q (m): where the pressed line crosses x = 0, measured along z_E from the pad centre.
-  Translating the TCP by q·z_E puts the cable through the TCP.
-- α (rad): the inclination of the pressed line in the pads' x–z plane, as the rotation
-  about y_E that takes x_E onto the line: the line runs along (cos α, 0, −sin α), so α > 0
-  when the cable descends towards the fingertips (−z_E) going forwards (+x_E).
-- γ (rad): the cable's turn in the x–y plane between the fingers, as the rotation about
-  z_E that takes x_E onto the cable's projection: d ∝ (cos γ, sin γ, ·). γ > 0 turns towards
-  +y_E, so the cable presses pad 1 (+y) at the front and pad 0 (−y) at the rear. (A cable
-  bent symmetrically about the TCP presses one pad at both ends and is not a γ: the pads
-  only see the chord's direction across their 20 mm.)
-
-The pressed line is a weighted least-squares fit z = q + m·x of the pressed taxels of both
-pads pooled (they see the same line: both pads share the x and z taxel coordinates), with
-weights f − `taxel_floor_n`; α = −atan(m). The fit assumes the cable runs roughly along
-x_E (|α| well below 45°), which holds once the fingers are closed on it.
-
-γ from the front/rear imbalance, derived geometrically. A straight cable of radius r whose
-axis turns by γ in the x–y plane, between pad faces at y = ±D/2 (D the finger distance),
-reaches y = ±x·tan γ + r/cos γ at abscissa x, so it presses into the two pads by
-
-    h₁(x) = a + x·tan γ,   h₀(x) = a − x·tan γ,   a = r/cos γ − D/2,
-
-over the pad length L = 20 mm (x ∈ [−L/2, L/2]). The pads' normal-force line density is
-`pad_model`:
-- "winkler" (default): a bed-of-springs pad pressed by the cylinder, so w(x) is the area
-  of the circular segment of depth h = max(h(x), 0) cut from the section (radius r):
-  w = r²·acos(1 − h/r) − (r − h)·√(2rh − h²) ≈ (4/3)·√(2r)·h^{3/2} for small h; the
-  contact band across z widens as √(2·r·h);
-- "linear": w = h, a narrow line contact (a stiff pad, or contacts binned per point).
-The two pads' front/rear pressure profiles are then mirror images: pad 1 is pressed at
-the front as much as pad 0 at the rear. In the continuous, unspread, linear case the
-pressure centroid is c₁ = −c₀ = L²·tan γ/(12·a) while the whole pad is pressed
-(|tan γ| ≤ 2a/L), and c₁ = L/3 − a/(3·tan γ) once only its front part is. The imbalance
-is measured as the pads' column sums (the raw readings of the pressed taxels, so that
-the noise floor pushes the profile neither forwards nor towards the centre), normalised,
-pad 0's reversed and both averaged, and γ is the turn whose model profile fits it best
-(`gamma_from_profiles`): the model evaluated as the pads measure, w spread by the pad's
-elastic layer (a Gaussian of `spread_m`), cut at the pad's ends, averaged over each 4 mm
-taxel cell. Fitting the whole profile rather than its centroid keeps γ readable near
-D = 2r, where the centroid barely moves over several degrees. The imbalance alone fixes
-only tan γ / a, so the mapping needs the squeeze a, hence D and r: pass the current
-finger distance (the gripper's measured opening; with a constant-force gripper the
-fingers open as the cable turns, which is what makes large turns readable). The model
-assumes the cable centred between the pads (equal squeeze on both), which a
-constant-force gripper ensures.
-
-Accuracy on the synthetic maps of the unit tests (a Winkler pad, 1.5 mm spread, noise):
-α within 3°, q within 0.3 mm; γ within 0.5° + 10 % at a fixed opening up to 8° and with a
-constant-force gripper at 13°–24°, but only within 4° at 6°–12° (the fingers then open to
-about the cable's diameter, where the profile changes least with γ); the narrow
-contact band (about 4 mm wide for a 0.5 mm squeeze, one pitch) makes the α and q fits
-quantised when the pad does not spread the pressure.
-
-Outcomes: `PINCHED` (a pad's total force or one taxel above its limit) is reported before
-`LOST` (no pad pressed beyond `contact_force_n`) and `ONE_SIDED` (exactly one pad pressed:
-α, q and γ then come from that pad alone).
+The pressed line is the weighted least-squares fit z = q + m·x of both pads' pressed taxels
+(weights f − `taxel_floor_n`), α = −atan(m). γ is the turn whose model front/rear profile
+fits the pads' column sums best: squeezes h₁,₀(x) = a ± x·tan γ, a = r/cos γ − D/2, a
+Winkler pad (w = the circular segment's area) or a linear one (w = h), spread by
+`spread_m`, averaged per taxel (`gamma_from_profiles`). Outcomes: `PINCHED` before `LOST`
+and `ONE_SIDED`. Derivation and accuracy: docs/routing-supervisor.md, the touch model.
 """
 
 from __future__ import annotations
@@ -331,19 +283,11 @@ def gamma_from_profiles(
     """The turn γ (rad) whose model best explains the pads' front/rear pressure profiles.
 
     Each profile is a pad's column sums (5,) in N (i = 0 rear … 4 front), None for a pad
-    without contact. They are normalised, pad 0's reversed (a turn presses it at the rear
-    as much as pad 1 at the front), and averaged; γ minimises the squared difference to
-    the model's profile over signed turns in [−`gamma_max_rad`, `gamma_max_rad`]
-    (tabulated on `_GAMMA_GRID` turns, then refined by bounded scalar minimisation around
-    the best one). This uses the whole front/rear imbalance, not only its first moment (the
-    centroid): near D = 2r the centroid stays almost the same over several degrees while
-    the contact's extent does not.
-
-    Squeeze: a = r/cos γ − D/2 from the opening. When D ≥ 2r (the fingers wider than the
-    cable: it touches only because it turns, or it lies against one finger, or it is
-    thicker than r) or only one pad is pressed, turns with the squeeze `nominal_squeeze_m`
-    are candidates too, so that an even profile reads as a small turn, never as a large
-    one.
+    without contact: normalised, pad 0's reversed, averaged; γ minimises the squared
+    difference to the model's profile over [−`gamma_max_rad`, `gamma_max_rad`] (tabulated
+    on `_GAMMA_GRID`, then refined by bounded scalar minimisation). Squeeze a = r/cos γ −
+    D/2; when D ≥ 2r or only one pad is pressed, turns with `nominal_squeeze_m` are
+    candidates too, so an even profile reads as a small turn.
     """
     if not (math.isfinite(opening_m) and opening_m >= 0.0):
         raise ValueError(f"opening_m must be finite and >= 0, got {opening_m}")

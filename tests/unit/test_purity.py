@@ -11,6 +11,11 @@ REPO = Path(__file__).resolve().parents[2]
 
 # Service modules that are shells, drivers or CLI glue; everything else there is pure.
 SHELLS = {"app.py", "__main__.py", "settings.py"}
+# The routing supervisor's shell is split along its seams: these modules do its I/O too.
+SUPERVISOR_SHELL = {
+    f"services/routing_supervisor/{name}.py"
+    for name in ("inputs", "procedure", "requests", "robot_link", "skill", "transitions")
+}
 IMPURE_PACKAGES = {"commands", "sim_cell", "drivers"}
 PURE_SHARED = {
     "shared/abort_reasons.py",
@@ -50,6 +55,8 @@ def _pure_modules() -> list[Path]:
     for path in sorted((REPO / "services").rglob("*.py")):
         rel = path.relative_to(REPO / "services").parts
         if len(rel) < 2 or path.name in SHELLS or set(rel[:-1]) & IMPURE_PACKAGES:
+            continue
+        if path.relative_to(REPO).as_posix() in SUPERVISOR_SHELL:
             continue
         modules.append(path)
     return modules

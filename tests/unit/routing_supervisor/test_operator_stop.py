@@ -1,9 +1,8 @@
 """An operator stop ends the route even when it lands as a command completes.
 
-The supervisor aborts a route from a watcher by cancelling the route's task. On Python 3.11
-`asyncio.wait_for` drops a cancellation that arrives in the same turn of the event loop as
-the result it waits for; the route then went on and sent the next command. The abort must
-hold however the cancellation fares: no command leaves after it.
+The supervisor aborts a route from a watcher by cancelling the route's task; the abort must
+hold however the cancellation fares (docs/routing-supervisor.md, aborts): no command leaves
+after it.
 """
 
 from __future__ import annotations
@@ -15,7 +14,8 @@ from typing import Any, cast
 
 import pytest
 
-from services.routing_supervisor.app import Abort, Supervisor
+from services.routing_supervisor.app import Supervisor
+from services.routing_supervisor.route import Abort
 from services.routing_supervisor.settings import Settings
 from shared.abort_reasons import AbortReason
 from shared.bus import BusCounters, Presence, RateLimitedLog, Subscription, ZenohBus
@@ -80,44 +80,47 @@ def _grippers(bus: _Bus) -> list[int]:
 
 async def test_a_stop_as_a_command_completes_sends_no_further_command() -> None:
     sup, bus = _supervisor()
+    link = sup.link
 
     async def two_gripper_commands() -> None:
-        await sup.gripper(0.01, 1.5)
-        await sup.gripper(0.02, 1.5)
+        await link.gripper(0.01, 1.5)
+        await link.gripper(0.02, 1.5)
 
-    sup.task = _as_route(two_gripper_commands())
+    link.task = _as_route(two_gripper_commands())
     await bus.commanded.wait()  # the first command is out, its outcome awaited
     # The outcome and the stop arrive together: one turn of the loop sees both.
-    sup.outcomes.inject(_completed(1), sup.now())
-    sup.abort_now(Abort(AbortReason.OPERATOR_STOP, "operator: test"))
+    link.outcomes.inject(_completed(1), sup.inputs.now())
+    link.abort_now(Abort(AbortReason.OPERATOR_STOP, "operator: test"))
     with pytest.raises(Abort) as raised:
-        await sup.task
+        await link.task
     assert raised.value.reason is AbortReason.OPERATOR_STOP
     assert _grippers(bus) == [1]
-    assert sup.take_pending_abort() is None  # reported once, not left to end the next route
+    assert link.take_pending_abort() is None  # reported once, not left to end the next route
 
 
 async def test_a_stop_while_a_command_runs_ends_it_with_the_operator_stop() -> None:
     sup, bus = _supervisor()
-    sup.task = _as_route(sup.gripper(0.01, 1.5))
+    link = sup.link
+    link.task = _as_route(link.gripper(0.01, 1.5))
     await bus.commanded.wait()
-    sup.abort_now(Abort(AbortReason.OPERATOR_STOP, "operator: test"))
+    link.abort_now(Abort(AbortReason.OPERATOR_STOP, "operator: test"))
     with pytest.raises(Abort) as raised:
-        await sup.task
+        await link.task
     assert raised.value.reason is AbortReason.OPERATOR_STOP
     assert _grippers(bus) == [1]
 
 
 async def test_the_supervisors_own_stops_are_not_an_operator_stop() -> None:
     sup, _ = _supervisor()
-    sup.stop_sub.inject(StopCommand(reason="held", source="routing_supervisor"), sup.now())
-    sup.stop_sub.inject(StopCommand(reason="test", source="operator"), sup.now())
-    sup.task = _as_route(asyncio.sleep(10))
+    now = sup.inputs.now()
+    sup.stop_sub.inject(StopCommand(reason="held", source="routing_supervisor"), now)
+    sup.stop_sub.inject(StopCommand(reason="test", source="operator"), now)
+    sup.link.task = _as_route(asyncio.sleep(10))
     watcher = asyncio.create_task(sup.watch_stops())
     with pytest.raises(asyncio.CancelledError):
-        await sup.task
+        await sup.link.task
     watcher.cancel()
-    pending = sup.take_pending_abort()
+    pending = sup.link.take_pending_abort()
     assert pending is not None
     assert pending.reason is AbortReason.OPERATOR_STOP
     assert pending.detail == "operator: test"

@@ -17,10 +17,16 @@ PURE = (
     "progress",
     "clipping",
     "near_target",
+    "machine",
+    "retention",
+    "waypoints",
+    "route",
 )
 PACKAGE = Path(__file__).resolve().parents[3] / "services" / "routing_supervisor"
 ALLOWED_SHARED = {
+    "shared.abort_reasons",
     "shared.arrays",
+    "shared.curve",
     "shared.params",
     "shared.scene",
     "shared.tactile_layout",
