@@ -30,7 +30,7 @@ import zenoh
 
 from shared.codec import decode, encode, encoding_for
 from shared.errors import BusError, CableRouteError, DecodeError, RequestError
-from shared.messages import ErrorReply, Message
+from shared.messages import ErrorCode, ErrorReply, Message
 from shared.zenoh_config import zenoh_reason
 
 M = TypeVar("M", bound=Message)
@@ -216,7 +216,7 @@ class Server(Generic[M]):
             self._queue.put_nowait((raw, reply))
         except asyncio.QueueFull:
             self._counters.requests_failed += 1
-            err = ErrorReply(code="busy", detail=f"{self.key}: too many requests waiting")
+            err = ErrorReply(code=ErrorCode.BUSY, detail=f"{self.key}: too many requests waiting")
             reply(encode(err), encoding_for(ErrorReply))
 
     async def handle(self, raw: _Raw) -> Message:
@@ -227,7 +227,7 @@ class Server(Generic[M]):
             self._counters.decode_errors += 1
             self._counters.requests_failed += 1
             self._bad_log.warning(self.key, f"bad request: {exc}", field=exc.field)
-            return ErrorReply(code="invalid_request", detail=str(exc))
+            return ErrorReply(code=ErrorCode.INVALID_REQUEST, detail=str(exc))
         request_id = getattr(request, "request_id", None)
         try:
             reply = await self._handler(request)
@@ -236,7 +236,7 @@ class Server(Generic[M]):
             return ErrorReply(code=exc.code, detail=exc.detail, request_id=request_id)
         except CableRouteError as exc:
             self._counters.requests_failed += 1
-            return ErrorReply(code="impossible", detail=str(exc), request_id=request_id)
+            return ErrorReply(code=ErrorCode.IMPOSSIBLE, detail=str(exc), request_id=request_id)
         self._counters.requests_served += 1
         return reply
 

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from shared.messages.codes import ErrorCode
+
 
 class CableRouteError(Exception):
     """Base of every error cableroute raises on purpose."""
@@ -36,7 +41,7 @@ class BusError(CableRouteError):
 class RequestError(CableRouteError):
     """A service answered a request with an error reply; `code` says what kind."""
 
-    def __init__(self, code: str, detail: str) -> None:
+    def __init__(self, code: ErrorCode, detail: str) -> None:
         super().__init__(f"{code}: {detail}")
         self.code = code
         self.detail = detail

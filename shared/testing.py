@@ -40,6 +40,7 @@ from shared.messages import (
     TactileFrame,
     TactileRaw,
 )
+from shared.messages.codes import ErrorCode, GripperPart, OutcomeCause, SolidKind
 from shared.messages.robot import CommandStatus, MotionStatus
 from shared.params import FieldParams, GripperGeometry
 from shared.scene import Scene, parse_scene
@@ -107,13 +108,19 @@ def example_messages(rng: np.random.Generator) -> list[Message]:
             command_id=4,
             kind="motion",
             status=CommandStatus.COMPLETED,
+            cause=OutcomeCause.COMPLETED,
             travelled_m=0.05,
             final_tcp=pose,
         ),
         GripperCommand(command_id=5, opening_m=0.008),
         StopCommand(reason="test", source="pytest"),
         CollisionEvent(
-            body="pad0", other="clip2", position_m=rng.normal(size=3), depth_m=0.001, force_n=2.0
+            body=GripperPart.PAD0,
+            solid=SolidKind.CLIP,
+            solid_index=1,
+            position_m=rng.normal(size=3),
+            depth_m=0.001,
+            force_n=2.0,
         ),
         ShapeRequest(request_id=1, scene=scene, clipped=(0, 1), tcp=pose, tcp_arc_m=0.2),
         CableShape(
@@ -186,7 +193,7 @@ def example_messages(rng: np.random.Generator) -> list[Message]:
             uptime_s=1.0,
             counters={"decode_errors": 0},
         ),
-        ErrorReply(code="impossible", detail="test", request_id=1),
+        ErrorReply(code=ErrorCode.IMPOSSIBLE, detail="test", request_id=1),
         Empty(),
         SimCommand(
             kind="follow", motion_id=4, positions_m=path, orientations_wxyz=quats, speed_m_s=0.15
@@ -198,8 +205,9 @@ def example_messages(rng: np.random.Generator) -> list[Message]:
             moving=True,
             contacts=(
                 SimContact(
-                    body="palm",
-                    other="obstacle0",
+                    body=GripperPart.PALM,
+                    solid=SolidKind.OBSTACLE,
+                    solid_index=0,
                     position_m=rng.normal(size=3),
                     depth_m=0.001,
                     force_n=1.0,

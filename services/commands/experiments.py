@@ -28,6 +28,7 @@ from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_CANNOT_RUN, EXIT_D
 from services.commands.outputs import output_folder
 from services.commands.packaged import scenarios_dir
 from services.commands.route import held_clips, route_once
+from shared.abort_reasons import AbortReason
 from shared.errors import BusError
 from shared.launcher import LaunchError
 from shared.messages import RouteSummary, SimTruth
@@ -101,7 +102,7 @@ def _row(run: Run, summary: RouteSummary | None, held: tuple[int, ...] | None) -
         "reason": summary.reason,
         "success": int(summary.outcome == "routed" and held == summary.clips_inserted),
         "collisions": summary.collisions,
-        "stuck": int(summary.reason.startswith("planner stuck")),
+        "stuck": int(summary.cause is AbortReason.PLANNER_STUCK),
         "clips": " ".join(map(str, summary.clips_inserted)),
         "held": "?" if held is None else " ".join(map(str, held)),
         "max_bending_strain": round(summary.max_bending_strain, 4),

@@ -265,6 +265,7 @@ def summary_dict(summary: RouteSummary) -> dict[str, Any]:
     """The JSON summary."""
     return {
         "outcome": summary.outcome,
+        "cause": summary.cause,
         "reason": summary.reason,
         "clips_inserted": list(summary.clips_inserted),
         "collisions": summary.collisions,

@@ -109,7 +109,7 @@ def row_of(
         reason=summary.reason,
         inserted=tuple(summary.clips_inserted),
         held=held_clips(scene, truth),
-        collisions=tuple(f"{c.body}→{c.other}" for c in collisions),
+        collisions=tuple(f"{c.body}→{c.solid} {c.solid_index + 1}" for c in collisions),
         steps=summary.steps,
         motion_s=summary.motion_s,
         compute_s=summary.compute_s,

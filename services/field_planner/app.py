@@ -16,7 +16,7 @@ from services.field_planner.plan import approach_split, plan_step
 from services.field_planner.settings import Settings
 from shared.curve import CableCurve
 from shared.errors import RequestError
-from shared.messages import PlanRequest, PlanResult
+from shared.messages import ErrorCode, PlanRequest, PlanResult
 from shared.runtime import ServiceContext, serve_computed, service_main
 
 
@@ -37,7 +37,7 @@ def plan(req: PlanRequest) -> tuple[Planned, float]:
             approached=approached,
         )
     except ValueError as exc:
-        raise RequestError("invalid_request", str(exc)) from None
+        raise RequestError(ErrorCode.INVALID_REQUEST, str(exc)) from None
     return planned, (time.perf_counter() - start) * 1000.0
 
 

@@ -37,19 +37,31 @@ from shared.messages import (
     CollisionEvent,
     CommandStatus,
     GripperCommand,
+    GripperPart,
     Health,
     Message,
     MotionOutcome,
     MotionRequest,
     MotionStatus,
+    OutcomeCause,
     Pose,
     RobotState,
+    SolidKind,
     StopCommand,
 )
 from shared.runtime import ServiceContext, service_main
 
 log = logging.getLogger("cableroute.robot_gateway")
 M = TypeVar("M", bound=Message)
+
+_STATUS_OF = {  # the status of an outcome other than a halt (any other cause: REJECTED)
+    OutcomeCause.ACCEPTED: CommandStatus.ACCEPTED,
+    OutcomeCause.COMPLETED: CommandStatus.COMPLETED,
+    OutcomeCause.FORCE_LIMIT: CommandStatus.COMPLETED,
+    OutcomeCause.GRIPPER_TIMEOUT: CommandStatus.FAULT,
+    OutcomeCause.REPLACED: CommandStatus.STOPPED,
+}
+_QUIET = (CommandStatus.COMPLETED, CommandStatus.ACCEPTED)  # logged at INFO, the rest WARNING
 
 
 @dataclass
@@ -87,7 +99,8 @@ class Gateway:
     motion: _Motion | None = None
     gripper: _Gripper | None = None
     fault: str | None = None
-    touching: set[tuple[str, str]] = field(default_factory=set)
+    fault_cause: OutcomeCause = OutcomeCause.ROBOT_FAULT  # LINK_LOST: the link timed out
+    touching: set[tuple[GripperPart, SolidKind, int]] = field(default_factory=set)
     cancelled: collections.deque[int] = field(default_factory=lambda: collections.deque(maxlen=64))
 
     def __post_init__(self) -> None:
@@ -110,8 +123,10 @@ class Gateway:
         command_id: int,
         kind: str,
         status: CommandStatus,
+        cause: OutcomeCause,
         reason: str = "",
         travelled_m: float = 0.0,
+        stopped_by: str | None = None,
     ) -> None:
         final = None
         if self.sample is not None:
@@ -122,29 +137,40 @@ class Gateway:
                 command_id=command_id,
                 kind=kind,
                 status=status,
+                cause=cause,
+                stopped_by=stopped_by,
                 reason=reason,
                 travelled_m=travelled_m,
                 final_tcp=final,
             ),
         )
-        level = (
-            logging.INFO
-            if status in (CommandStatus.COMPLETED, CommandStatus.ACCEPTED)
-            else (logging.WARNING)
-        )
+        level = logging.INFO if status in _QUIET else logging.WARNING
         log.log(
             level,
             "command %s",
             status.value,
-            extra={"command_id": command_id, "kind": kind, "reason": reason},
+            extra={"command_id": command_id, "kind": kind, "cause": cause, "reason": reason},
         )
 
-    async def stop_motion(self, reason: str, status: MotionStatus = MotionStatus.STOPPED) -> None:
-        """Halt the robot and end the current motion as STOPPED with `reason`."""
+    def _ended(self, command_id: int, kind: str, cause: OutcomeCause, reason: str = "") -> None:
+        """An outcome other than a halt: refused, unless `cause` says started, done or failed."""
+        self._outcome(
+            command_id, kind, _STATUS_OF.get(cause, CommandStatus.REJECTED), cause, reason
+        )
+
+    async def stop_motion(
+        self,
+        cause: OutcomeCause,
+        reason: str,
+        status: MotionStatus = MotionStatus.STOPPED,
+        stopped_by: str | None = None,
+    ) -> None:
+        """Halt the robot and end the current motion as STOPPED for `cause`."""
         await self.driver.halt()
         if self.motion is not None:
             m, self.motion = self.motion, None
-            self._outcome(m.motion_id, "motion", CommandStatus.STOPPED, reason, m.travelled_m)
+            halted = CommandStatus.STOPPED
+            self._outcome(m.motion_id, "motion", halted, cause, reason, m.travelled_m, stopped_by)
         self.status = status
         log.warning("robot stopped", extra={"reason": reason})
 
@@ -152,8 +178,9 @@ class Gateway:
         """Check one measurement against every limit, then publish the state."""
         self.sample, self.sample_s = sample, now_s
         if sample.fault is not None and self.fault is None:
-            self.fault = sample.fault
-            await self.stop_motion(f"robot fault: {sample.fault}", MotionStatus.FAULT)
+            cause = OutcomeCause.LINK_LOST if sample.link_lost else OutcomeCause.ROBOT_FAULT
+            self.fault, self.fault_cause = sample.fault, cause
+            await self.stop_motion(cause, f"robot fault: {sample.fault}", MotionStatus.FAULT)
             self.ctx.set_health(False, f"robot fault: {sample.fault}")
         elif sample.fault is None and self.fault is not None:
             log.warning("robot fault cleared", extra={"fault": self.fault})
@@ -186,7 +213,8 @@ class Gateway:
         m.last_m = pos
         deviation = distance_to_polyline_m(m.polyline_m, pos)
         if deviation > self.settings.max_deviation_m:
-            await self.stop_motion(f"TCP {deviation * 1000:.1f} mm off the planned path")
+            off = f"TCP {deviation * 1000:.1f} mm off the planned path"
+            await self.stop_motion(OutcomeCause.OFF_PATH, off)
             return
         if await self.check_deadman(self.ctx.clock.monotonic()):
             return
@@ -197,9 +225,10 @@ class Gateway:
         if m.seen_moving or at_goal:
             self.motion = None
             self.status = MotionStatus.IDLE
-            self._outcome(m.motion_id, "motion", CommandStatus.COMPLETED, "", m.travelled_m)
+            done = CommandStatus.COMPLETED
+            self._outcome(m.motion_id, "motion", done, OutcomeCause.COMPLETED, "", m.travelled_m)
         elif now_s - m.started_s > self.settings.start_timeout_s:
-            await self.stop_motion("the robot did not start moving")
+            await self.stop_motion(OutcomeCause.NOT_STARTED, "the robot did not start moving")
 
     def _deadman_expires_s(self) -> float:
         """When the newest heartbeat turns `deadman_s` old (monotonic s; -inf if none)."""
@@ -212,7 +241,8 @@ class Gateway:
         if self.motion is None or now_s < self._deadman_expires_s():
             return False
         beat_s = self.supervisor_heartbeat.age_s(now_s)
-        await self.stop_motion(f"deadman: supervisor silent for {beat_s:.3f} s")
+        why = f"deadman: supervisor silent for {beat_s:.3f} s"
+        await self.stop_motion(OutcomeCause.DEADMAN, why)
         return True
 
     async def watch_deadman(self) -> None:
@@ -231,7 +261,7 @@ class Gateway:
         opening = sample.gripper_opening_m
         if abs(opening - g.target_m) <= self.settings.gripper_tolerance_m:
             self.gripper = None
-            self._outcome(g.command_id, "gripper", CommandStatus.COMPLETED)
+            self._ended(g.command_id, "gripper", OutcomeCause.COMPLETED)
             return
         if g.last_opening_m is not None and abs(opening - g.last_opening_m) < 2e-5:
             g.steady_since_s = g.steady_since_s if g.steady_since_s is not None else now_s
@@ -243,55 +273,54 @@ class Gateway:
         )
         if settled and now_s - g.started_s >= self.settings.gripper_settle_s:
             self.gripper = None  # blocked by the cable: the force limit holds it there
-            self._outcome(
-                g.command_id,
-                "gripper",
-                CommandStatus.COMPLETED,
-                f"stopped at {opening * 1000:.2f} mm (force limit)",
-            )
+            at = f"stopped at {opening * 1000:.2f} mm (force limit)"
+            self._ended(g.command_id, "gripper", OutcomeCause.FORCE_LIMIT, at)
         elif now_s - g.started_s > self.settings.gripper_timeout_s:
             self.gripper = None
-            self._outcome(g.command_id, "gripper", CommandStatus.FAULT, "gripper timed out")
+            self._ended(g.command_id, "gripper", OutcomeCause.GRIPPER_TIMEOUT, "gripper timed out")
 
     def _report_contacts(self, sample: RobotSample) -> None:
-        now = {(c.body, c.other) for c in sample.contacts}
+        now = {(c.body, c.solid, c.solid_index) for c in sample.contacts}
         for c in sample.contacts:
-            if (c.body, c.other) not in self.touching:
+            if (c.body, c.solid, c.solid_index) not in self.touching:
                 self.ctx.bus.publish(
                     self._collision_key,
                     CollisionEvent(
                         body=c.body,
-                        other=c.other,
+                        solid=c.solid,
+                        solid_index=c.solid_index,
                         position_m=c.position_m,
                         depth_m=max(c.depth_m, 0.0),
                         force_n=max(c.force_n, 0.0),
                     ),
                 )
-                log.warning("collision", extra={"body": c.body, "other": c.other})
+                log.warning(
+                    "collision", extra={"body": c.body, "solid": c.solid, "index": c.solid_index}
+                )
         self.touching = now
 
     async def on_motion(self, req: MotionRequest) -> None:
         """Check a motion request against the limits and start it, or refuse it."""
         if self.fault is not None:
-            self._outcome(req.motion_id, "motion", CommandStatus.REJECTED, f"fault: {self.fault}")
+            self._ended(req.motion_id, "motion", self.fault_cause, f"fault: {self.fault}")
             return
         if req.motion_id in self.cancelled:
-            self._outcome(req.motion_id, "motion", CommandStatus.REJECTED, "stopped before it ran")
+            self._ended(req.motion_id, "motion", OutcomeCause.CANCELLED, "stopped before it ran")
             return
         if self.motion is not None:
-            self._outcome(req.motion_id, "motion", CommandStatus.REJECTED, "busy: a motion runs")
+            self._ended(req.motion_id, "motion", OutcomeCause.BUSY, "busy: a motion runs")
             return
         sample, sample_s = self.sample, self.sample_s
         now = self.ctx.clock.monotonic()
         if sample is None or sample_s is None or now - sample_s > self.settings.sample_timeout_s:
-            self._outcome(req.motion_id, "motion", CommandStatus.REJECTED, "no fresh robot state")
+            self._ended(req.motion_id, "motion", OutcomeCause.STALE_STATE, "no fresh robot state")
             return
         age_s = (self.ctx.clock.time_ns() - req.data_stamp_ns) / 1e9
-        reason = check_motion(
+        refusal = check_motion(
             req.positions_m, req.speed_limit_m_s, sample.tcp_position_m, age_s, self.limits
         )
-        if reason is not None:
-            self._outcome(req.motion_id, "motion", CommandStatus.REJECTED, reason)
+        if refusal is not None:
+            self._ended(req.motion_id, "motion", refusal.cause, refusal.detail)
             return
         self.motion = _Motion(
             req.motion_id,
@@ -303,15 +332,15 @@ class Gateway:
         await self.driver.follow(
             PathCommand(req.motion_id, req.positions_m, req.orientations_wxyz, req.speed_limit_m_s)
         )
-        self._outcome(req.motion_id, "motion", CommandStatus.ACCEPTED)
+        self._ended(req.motion_id, "motion", OutcomeCause.ACCEPTED)
 
     async def on_gripper(self, cmd: GripperCommand) -> None:
         """Start a gripper motion (one at a time; a new one replaces the old)."""
         if self.fault is not None:
-            self._outcome(cmd.command_id, "gripper", CommandStatus.REJECTED, f"fault: {self.fault}")
+            self._ended(cmd.command_id, "gripper", self.fault_cause, f"fault: {self.fault}")
             return
         if self.gripper is not None:
-            self._outcome(self.gripper.command_id, "gripper", CommandStatus.STOPPED, "replaced")
+            self._ended(self.gripper.command_id, "gripper", OutcomeCause.REPLACED, "replaced")
         self.gripper = _Gripper(cmd.command_id, cmd.opening_m, self.ctx.clock.monotonic())
         await self.driver.set_gripper(cmd.opening_m, cmd.max_force_n)
 
@@ -327,7 +356,8 @@ class Gateway:
                 extra={"motion_id": cmd.motion_id, "running": running, "reason": cmd.reason},
             )
             return
-        await self.stop_motion(f"stop from {cmd.source}: {cmd.reason}")
+        why = f"stop from {cmd.source}: {cmd.reason}"
+        await self.stop_motion(OutcomeCause.STOP_COMMAND, why, stopped_by=cmd.source)
 
 
 def make_driver(ctx: ServiceContext, settings: Settings) -> tuple[RobotDriver, Settings]:
@@ -352,14 +382,15 @@ async def _samples(gw: Gateway) -> None:
             sample = await asyncio.wait_for(gw.driver.next_sample(), gw.settings.sample_timeout_s)
         except TimeoutError:
             if gw.status is MotionStatus.MOVING or gw.motion is not None:
-                await gw.stop_motion("robot state stale: driver silent")
+                await gw.stop_motion(OutcomeCause.STALE_STATE, "robot state stale: driver silent")
             gw.ctx.set_health(False, "robot state stale")
             continue
         except DriverError as exc:
             # The device is lost (e.g. the EGM stream stopped): stop, say why, keep
             # listening; the driver holds the robot where it is if the stream comes back.
             if gw.motion is not None or gw.status is MotionStatus.MOVING:
-                await gw.stop_motion(f"robot state stale: {exc}", MotionStatus.FAULT)
+                cause = OutcomeCause.DEVICE_LOST
+                await gw.stop_motion(cause, f"robot state stale: {exc}", MotionStatus.FAULT)
             gw.ctx.set_health(False, f"driver: {exc}")
             await asyncio.sleep(gw.settings.sample_timeout_s / 4)
             continue

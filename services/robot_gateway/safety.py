@@ -9,13 +9,22 @@ data it was computed from is fresh. While moving, the measured TCP must stay wit
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from shared.arrays import F64Array
+from shared.messages.codes import OutcomeCause
 from shared.polyline import distance_to_polyline_m
 
-__all__ = ["Limits", "check_motion", "distance_to_polyline_m"]
+__all__ = ["Limits", "Refusal", "check_motion", "distance_to_polyline_m"]
+
+
+class Refusal(NamedTuple):
+    """Which limit a motion breaks, and how (for people)."""
+
+    cause: OutcomeCause
+    detail: str
 
 
 @dataclass(frozen=True)
@@ -42,22 +51,35 @@ def check_motion(
     tcp_position_m: F64Array,
     data_age_s: float,
     limits: Limits,
-) -> str | None:
+) -> Refusal | None:
     """Why the motion must be refused, or None if it may run."""
     lo = np.asarray(limits.workspace_min_m)
     hi = np.asarray(limits.workspace_max_m)
     outside = np.nonzero(np.any((positions_m < lo) | (positions_m > hi), axis=1))[0]
     if len(outside):
         i = int(outside[0])
-        return f"pose {i} at {np.round(positions_m[i], 4).tolist()} m is outside the workspace"
+        where = np.round(positions_m[i], 4).tolist()
+        return Refusal(OutcomeCause.WORKSPACE, f"pose {i} at {where} m is outside the workspace")
     if speed_m_s > limits.max_speed_m_s:
-        return f"speed {speed_m_s:.3f} m/s exceeds the limit {limits.max_speed_m_s:.3f} m/s"
+        return Refusal(
+            OutcomeCause.SPEED_LIMIT,
+            f"speed {speed_m_s:.3f} m/s exceeds the limit {limits.max_speed_m_s:.3f} m/s",
+        )
     if data_age_s > limits.max_data_age_s:
-        return f"computed from data {data_age_s:.3f} s old (limit {limits.max_data_age_s:.3f} s)"
+        return Refusal(
+            OutcomeCause.DATA_TOO_OLD,
+            f"computed from data {data_age_s:.3f} s old (limit {limits.max_data_age_s:.3f} s)",
+        )
     if data_age_s < -1.0:
-        return f"data stamp {-data_age_s:.3f} s in the future: clocks disagree"
+        return Refusal(
+            OutcomeCause.CLOCK_SKEW,
+            f"data stamp {-data_age_s:.3f} s in the future: clocks disagree",
+        )
     start = float(np.linalg.norm(positions_m[0] - tcp_position_m))
     step = float(np.linalg.norm(np.diff(positions_m, axis=0), axis=1).max(initial=0.0))
     if start > max(limits.max_start_offset_m, step + limits.max_deviation_m):
-        return f"path starts {start:.4f} m from the TCP (limit {limits.max_start_offset_m:.4f} m)"
+        return Refusal(
+            OutcomeCause.START_OFFSET,
+            f"path starts {start:.4f} m from the TCP (limit {limits.max_start_offset_m:.4f} m)",
+        )
     return None

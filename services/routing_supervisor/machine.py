@@ -3,7 +3,7 @@
 Every state and every allowed transition is named here; the supervisor's shell refuses a
 transition that is not in `TRANSITIONS` (a bug, not a runtime condition) and logs every
 transition as a RoutingEvent. A route ends in exactly one final state: ROUTED, or ABORTED
-with an `AbortReason`.
+with an `AbortReason` (`shared.messages.codes`).
 """
 
 from __future__ import annotations

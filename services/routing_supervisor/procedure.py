@@ -1,5 +1,4 @@
-"""The routing loop of the paper's Figure 6, step by step: the only code that changes a
-`Route`.
+"""The routing loop of the paper's Figure 6 step by step: the only code that changes a `Route`.
 
 Close on the cable at c_1 and find D; then repeat sense (α, q, γ) → align → estimate S_F →
 plan on the potential field → move → integrate ΔS, until the grasp point before the next
@@ -12,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -56,6 +56,7 @@ from shared.messages import (
     RouteStart,
     RouteSummary,
     SceneAnnouncement,
+    SolidKind,
 )
 from shared.runtime import ServiceContext
 
@@ -67,16 +68,14 @@ _WAIT_FOR_SERVICES_S = 30.0
 _ABOVE_M = 0.05  # the approach comes down, and the end lifts, this far
 
 
+@dataclass(frozen=True)
 class _Actions:
     """One sensing, gripper setting or request of the route, and what it records on it."""
 
-    def __init__(
-        self, settings: Settings, inputs: Inputs, link: RobotLink, requests: Requests
-    ) -> None:
-        self.s = settings
-        self.inputs = inputs
-        self.link = link
-        self.requests = requests
+    s: Settings
+    inputs: Inputs
+    link: RobotLink
+    requests: Requests
 
     async def at_d(self, r: Route, keep: bool) -> None:
         """The fingers at D: with the sliding force, or kept with `past_solid_force_n`."""
@@ -138,11 +137,8 @@ class _Actions:
         if result.outcome != "reached":
             end = result.goal_positions_m[-1] if len(result.goal_positions_m) else None
             if not near_enough(result.target_m, tcp.position_m, end, r.scene, r.next_clip):
-                where = (
-                    ""
-                    if result.stuck_at_m is None
-                    else f" at {np.round(result.stuck_at_m, 3).tolist()} m"
-                )
+                stuck = result.stuck_at_m
+                where = "" if stuck is None else f" at {np.round(stuck, 3).tolist()} m"
                 raise Abort(AbortReason.PLANNER_STUCK, f"{result.outcome}{where}")
             log.info(
                 "the field's minimum lies short of O_T: moving there",
@@ -224,13 +220,14 @@ class Procedure:
         r = self.route
         if r is None or not self.machine.running:
             return None
-        if r.expected_contact is not None and event.other == r.expected_contact:
-            log.info("expected contact during clipping", extra={"other": event.other})
+        solid = f"{event.solid} {event.solid_index + 1}"
+        if event.solid is SolidKind.CLIP and event.solid_index == r.expected_clip:
+            log.info("expected contact during clipping", extra={"solid": solid})
             return None
         r.collisions += 1
         return Abort(
             AbortReason.COLLISION,
-            f"{event.body} touched {event.other} at {np.round(event.position_m, 3).tolist()} m",
+            f"{event.body} touched {solid} at {np.round(event.position_m, 3).tolist()} m",
         )
 
     # ------------------------------------------------------------------ start and end
@@ -373,7 +370,7 @@ class Procedure:
         self.machine.goto(S.GRASPING, f"ΔS {r.sbar_m * 1000:.0f} mm at clip {clip_index + 1}")
         await self.link.gripper(0.0, self.s.grasp_force_n)  # close fully: the force limit grips
         self.machine.goto(S.CLIPPING, f"clip {clip_index + 1}")
-        r.expected_contact = f"clip {clip_index + 1}"
+        r.expected_clip = clip_index
         x_axis = await self.skill.insert(clip, r.opening_d_m, self.act.grasp_before_m(r))
         self.machine.goto(S.REOPENING)
         # Let go as wide as the gripper opens, then over the clip to past it, down on the
@@ -385,7 +382,7 @@ class Procedure:
             r.nodes_m = None  # held differently now: a warm start found a buckled shape
             curve = await self.act.estimate(r, None, also_clipped=(clip_index,))
         await self.skill.regrasp(clip, tcp, x_axis, curve, r.opening_d_m)
-        r.expected_contact = None
+        r.expected_clip = None
         touch = TouchParams(cable_radius_m=r.scene.cable.outer_diameter_m / 2)
         if (await self.act.feel(r, touch)).status is TouchStatus.LOST:
             raise Abort(

@@ -23,6 +23,7 @@ from shared.curve import CableCurve
 from shared.errors import BusError, RequestError
 from shared.messages import (
     CableShape,
+    ErrorCode,
     LocalShapeEstimate,
     Message,
     PlanRequest,
@@ -91,7 +92,7 @@ class Requests:
             try:
                 shape = await self.ask(key, req, CableShape)
             except RequestError as exc:
-                if req.warm_start_m is None or "converge" not in exc.detail:
+                if req.warm_start_m is None or exc.code != ErrorCode.NOT_CONVERGED:
                     raise
                 log.info("warm-started estimate did not converge: solving cold")
                 cold = req.model_copy(update={"warm_start_m": None})

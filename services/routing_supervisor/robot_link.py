@@ -25,6 +25,7 @@ from shared.messages import (
     GripperCommand,
     MotionOutcome,
     MotionRequest,
+    OutcomeCause,
     RobotState,
     RouteSummary,
     StopCommand,
@@ -39,9 +40,15 @@ _FINAL_COMMAND = {
     CommandStatus.STOPPED,
     CommandStatus.FAULT,
 }
-# A motion stopped for one of these is held and resumed, not a failed route: the data went
-# stale, a service went away, or the controller's command link timed out (and came back).
-_TRANSIENT = ("stale", "deadman", "no fresh", "command link lost")
+RESUMABLE = frozenset(
+    {
+        OutcomeCause.DEADMAN,
+        OutcomeCause.STALE_STATE,
+        OutcomeCause.DEVICE_LOST,
+        OutcomeCause.LINK_LOST,
+    }
+)
+"""A motion that ended for one of these is held and resumed, not a failed route."""
 _GRIPPER_TIMEOUT_S = 5.0
 _MOTION_TIMEOUT_S = 2.0
 """Added to a motion's length over its speed before its outcome is given up on."""
@@ -169,30 +176,28 @@ class RobotLink:
                 if out.status is not CommandStatus.COMPLETED:
                     # The gateway's outcome can arrive before the stop itself: an operator
                     # stop is an operator stop whichever message comes first.
-                    stopped_by = out.reason.removeprefix("stop from ").partition(":")[0]
                     if (
-                        out.reason.startswith("stop from ")
-                        and stopped_by != keys.ROUTING_SUPERVISOR
+                        out.cause is OutcomeCause.STOP_COMMAND
+                        and out.stopped_by != keys.ROUTING_SUPERVISOR
                     ):
-                        raise Abort(
-                            AbortReason.OPERATOR_STOP, out.reason.removeprefix("stop from ")
-                        )
+                        raise Abort(AbortReason.OPERATOR_STOP, out.reason)
                     raise Abort(
                         AbortReason.MOTION_FAILED,
                         f"{kind} {command_id} {out.status.value}: {out.reason}",
+                        transient=out.cause in RESUMABLE,
                     )
                 return out
 
     def guard_motion(self, command_id: int) -> None:
         """While a motion runs: stop it the moment an input goes stale or a service goes.
 
-        Raised as a transient abort (the detail says "stale"), so `move` holds and resumes
-        the rest of the path once everything is back.
+        Raised as a transient abort, so `move` holds and resumes the rest of the path once
+        everything is back.
         """
         why = self.inputs.stale()
         if why is not None:
             self.halt(f"motion {command_id} held, stale: {why}", command_id)
-            raise Abort(AbortReason.SERVICE_MISSING, f"stale while moving: {why}")
+            raise Abort(AbortReason.SERVICE_MISSING, f"stale while moving: {why}", transient=True)
 
     async def move(
         self, poses: list[TcpPose] | tuple[TcpPose, ...], speed_m_s: float, what: str
@@ -226,8 +231,7 @@ class RobotLink:
                 await self._move_once(remaining, speed_m_s, state)
                 break
             except Abort as abort:
-                transient = any(w in abort.detail for w in _TRANSIENT)
-                if not transient or attempt == self.s.max_resumes:
+                if not abort.transient or attempt == self.s.max_resumes:
                     raise
                 seen = inputs.robot.last
                 held_at = state.tcp.position_m if seen is None else seen.tcp.position_m

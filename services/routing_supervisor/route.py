@@ -29,12 +29,14 @@ SBAR_SPARE_M = 0.001
 
 
 class Abort(Exception):  # noqa: N818 (it is the route's outcome, not a program error)
-    """Ends a route as ABORTED with a reason and a detail."""
+    """Ends a route as ABORTED with a reason and a detail; a `transient` one (a motion held
+    on stale data) may instead be ridden out by holding and resuming."""
 
-    def __init__(self, reason: AbortReason, detail: str) -> None:
+    def __init__(self, reason: AbortReason, detail: str, transient: bool = False) -> None:
         super().__init__(f"{reason.value}: {detail}")
         self.reason = reason
         self.detail = detail
+        self.transient = transient
 
 
 @dataclass
@@ -55,7 +57,7 @@ class Route:
     lookahead_m: float | None = None
     nodes_m: F64Array | None = None  # the last S_F, the next estimate's warm start
     planned: list[F64Array] = field(default_factory=list)
-    expected_contact: str | None = None  # the clip the skill is inserting into
+    expected_clip: int | None = None  # the clip (0-based) the skill is inserting into
     near_solid: bool = False  # the last planned step passed close to a solid
 
     @property

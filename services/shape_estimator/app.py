@@ -4,7 +4,8 @@ Each `ShapeRequest` on `shape_estimator/estimate` is solved in a worker thread (
 is numerics of about a millisecond or more) and answered with a `CableShape`; the same
 estimate is published on `shape_estimator/estimate/out` for recordings. An impossible
 request (a TCP the cable cannot reach, clips out of order, no convergence) is answered
-with an ErrorReply saying why, never with a wrong shape.
+with an ErrorReply whose code says what kind (`not_converged` for a solve that ran out of
+iterations), never with a wrong shape.
 """
 
 from __future__ import annotations
@@ -13,10 +14,11 @@ import time
 
 import numpy as np
 
+from services.shape_estimator.errors import NotConvergedError
 from services.shape_estimator.estimate import ShapeEstimate, TcpHold, estimate_shape
 from services.shape_estimator.settings import Settings
 from shared.errors import RequestError
-from shared.messages import CableShape, ShapeRequest
+from shared.messages import CableShape, ErrorCode, ShapeRequest
 from shared.runtime import ServiceContext, serve_computed, service_main
 
 
@@ -30,8 +32,10 @@ def solve(req: ShapeRequest) -> tuple[ShapeEstimate, float]:
         estimate = estimate_shape(
             req.scene, req.clipped, tcp, req.scene.planner.shape, req.solver, req.warm_start_m
         )
+    except NotConvergedError as exc:
+        raise RequestError(ErrorCode.NOT_CONVERGED, str(exc)) from None
     except ValueError as exc:
-        raise RequestError("invalid_request", str(exc)) from None
+        raise RequestError(ErrorCode.INVALID_REQUEST, str(exc)) from None
     return estimate, (time.perf_counter() - start) * 1000.0
 
 

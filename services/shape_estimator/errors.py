@@ -1,4 +1,4 @@
-"""The error a shape request raises when it cannot be answered with a right shape."""
+"""The errors a shape request raises when it cannot be answered with a right shape."""
 
 from __future__ import annotations
 
@@ -7,3 +7,7 @@ from shared.errors import CableRouteError
 
 class ShapeRequestError(CableRouteError):
     """The request is impossible (cable would stretch, bad clip list, NaN) or the solve failed."""
+
+
+class NotConvergedError(ShapeRequestError):
+    """The solver stopped at its iteration limit before converging."""

@@ -23,7 +23,7 @@ from typing import Literal
 
 import numpy as np
 
-from services.shape_estimator.errors import ShapeRequestError
+from services.shape_estimator.errors import NotConvergedError, ShapeRequestError
 from services.shape_estimator.euler import solve_euler
 from services.shape_estimator.holds import Hold, NodeLayout, layout_nodes
 from services.shape_estimator.initial_guess import initial_nodes
@@ -90,7 +90,7 @@ def estimate_shape(
     `warm_start_m` (k, 3) is a previous rest shape (any k); pass its `node_arcs_m` as
     `warm_start_arcs_m` to place it exactly, else its nodes are placed by cumulative chord.
     `max_iterations` caps Newton iterations or Euler steps; an unconverged solve raises
-    ShapeRequestError unless `allow_unconverged` (then `converged` is False).
+    NotConvergedError unless `allow_unconverged` (then `converged` is False).
     """
     if solver not in ("fast", "euler"):
         raise ShapeRequestError(f"solver must be 'fast' or 'euler', got {solver!r}")
@@ -112,7 +112,7 @@ def estimate_shape(
         start = _warm_start(warm_start_m, warm_start_arcs_m, layout, scene.cable.length_m)
     result = _solve(model, start, held, solver, max_iterations)
     if not result.converged and not allow_unconverged:
-        raise ShapeRequestError(
+        raise NotConvergedError(
             f"the {solver} solve did not converge in {result.iterations} "
             f"{'iterations' if solver == 'fast' else 'steps'}: largest force on a free node "
             f"{result.residual_n:.3g} N"

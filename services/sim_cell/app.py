@@ -195,7 +195,8 @@ class SimCell:
         contacts = tuple(
             SimContact(
                 body=c.gripper_part,
-                other=c.fixture,
+                solid=c.solid,
+                solid_index=c.solid_index,
                 position_m=c.position_m,
                 depth_m=max(c.depth_m, 0.0),
                 force_n=max(c.force_n, 0.0),
@@ -213,6 +214,7 @@ class SimCell:
                 motion_id=self.motion_id,
                 contacts=contacts,
                 fault=self.robot_fault or self.link_fault,
+                link_lost=self.robot_fault is None and self.link_fault is not None,
             ),
         )
 
@@ -281,7 +283,7 @@ class SimCell:
                 msg = SimEvent(
                     sim_time_s=e.time_s,
                     kind="collision",
-                    detail=f"{e.gripper_part} touched {e.fixture} "
+                    detail=f"{e.gripper_part} touched {e.solid} {e.solid_index + 1} "
                     f"({e.depth_m * 1000:.2f} mm, {e.force_n:.2f} N)",
                 )
             log.info("sim event", extra={"kind": msg.kind, "clip": msg.clip, "detail": msg.detail})

@@ -18,6 +18,7 @@ import numpy.typing as npt
 from services.sim_cell.events import Collision, Contact, Event
 from services.sim_cell.taxels import PadSample, TaxelImage
 from shared.arrays import F64Array
+from shared.messages.codes import GripperPart, SolidKind
 
 PAD_BITS = 3
 GRIPPER_BITS = 7
@@ -41,15 +42,18 @@ def geom_kinds(model: mujoco.MjModel) -> I64Array:
     return code
 
 
-def fixture_name(geom_name: str) -> str:
-    """'clip2_jawa' → 'clip 3' (1-based, as users see it); 'obstacle0_cap' → 'obstacle 1'."""
-    for prefix in ("clip", "obstacle"):
-        if geom_name.startswith(prefix):
-            digits = "".join(
-                ch for ch in geom_name[len(prefix) :].split("_", maxsplit=1)[0] if ch.isdigit()
-            )
-            return f"{prefix} {int(digits) + 1}"
-    return geom_name
+def gripper_part(geom_name: str) -> GripperPart:
+    """'finger0_body' → FINGER0, 'pad1' → PAD1, 'palm' → PALM."""
+    return GripperPart(geom_name.split("_", maxsplit=1)[0])
+
+
+def solid_of(geom_name: str) -> tuple[SolidKind, int]:
+    """'clip2_jawa' → (CLIP, 2), 'obstacle0_cap' → (OBSTACLE, 0): the index in the scene."""
+    for kind in SolidKind:
+        if geom_name.startswith(kind.value):
+            digits = geom_name[len(kind.value) :].split("_", maxsplit=1)[0]
+            return kind, int(digits)
+    raise ValueError(f"geom {geom_name!r} is not a clip's or an obstacle's")
 
 
 def contact_force(data: mujoco.MjData, idx: int) -> float:
@@ -129,8 +133,8 @@ class Touches:
         self._events.append(
             Collision(
                 time_s,
-                self.model.geom(key[0]).name,
-                fixture_name(self.model.geom(key[1]).name),
+                gripper_part(self.model.geom(key[0]).name),
+                *solid_of(self.model.geom(key[1]).name),
                 touch.position_m,
                 touch.depth_m,
                 touch.force_n,
@@ -151,8 +155,8 @@ class Touches:
             g, f = self.pair(int(i))
             out.append(
                 Contact(
-                    self.model.geom(g).name,
-                    fixture_name(self.model.geom(f).name),
+                    gripper_part(self.model.geom(g).name),
+                    *solid_of(self.model.geom(f).name),
                     con.pos[i].copy(),
                     -float(con.dist[i]),
                     contact_force(self.data, int(i)),

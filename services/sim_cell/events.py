@@ -5,14 +5,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from shared.arrays import F64Array
+from shared.messages.codes import GripperPart, SolidKind
 
 
 @dataclass(frozen=True)
 class Contact:
-    """A gripper geom touching a clip or an obstacle now: where (3,) m, depth m, normal force N."""
+    """A gripper part touching a clip or an obstacle (its index in the scene) now: where
+    (3,) m, depth m, normal force N."""
 
-    gripper_part: str
-    fixture: str
+    gripper_part: GripperPart
+    solid: SolidKind
+    solid_index: int
     position_m: F64Array
     depth_m: float
     force_n: float
@@ -25,8 +28,9 @@ class Collision:
     whichever comes first, with the deepest point and largest normal force seen until then."""
 
     time_s: float
-    gripper_part: str
-    fixture: str
+    gripper_part: GripperPart
+    solid: SolidKind
+    solid_index: int
     position_m: F64Array
     depth_m: float
     force_n: float

@@ -1,6 +1,12 @@
 """Every message the graph exchanges (pydantic v2, frozen, extra='forbid', no NaN)."""
 
 from shared.messages.base import Message, Pose, Quaternion, QuaternionPath
+from shared.messages.codes import (
+    ErrorCode,
+    GripperPart,
+    OutcomeCause,
+    SolidKind,
+)
 from shared.messages.health import Empty, ErrorReply, Health
 from shared.messages.plan import LocalShapeEstimate, PlanRequest, PlanResult
 from shared.messages.robot import (
@@ -38,14 +44,17 @@ __all__ = [
     "CollisionEvent",
     "CommandStatus",
     "Empty",
+    "ErrorCode",
     "ErrorReply",
     "GripperCommand",
+    "GripperPart",
     "Health",
     "LocalShapeEstimate",
     "Message",
     "MotionOutcome",
     "MotionRequest",
     "MotionStatus",
+    "OutcomeCause",
     "PlanRequest",
     "PlanResult",
     "Pose",
@@ -65,6 +74,7 @@ __all__ = [
     "SimPadForces",
     "SimRobotState",
     "SimTruth",
+    "SolidKind",
     "StopCommand",
     "StreamFaults",
     "TactileFrame",

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 from pydantic import Field
 
 from shared.messages.base import Message
+from shared.messages.codes import ErrorCode
 
 
 class Health(Message):
@@ -22,7 +25,9 @@ class Health(Message):
 class ErrorReply(Message):
     """A service could not answer a request: `code` says what kind, `detail` says why."""
 
-    code: str = Field(description="invalid_request, impossible, not_converged, internal")
+    SCHEMA_VERSION: ClassVar[int] = 2
+
+    code: ErrorCode
     detail: str
     request_id: int | None = None
 

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from enum import StrEnum
-from typing import Annotated
+from typing import Annotated, ClassVar
 
 from pydantic import Field, model_validator
 
 from shared.arrays import F64Array, NdArray, Points3
 from shared.messages.base import Message, Pose, QuaternionPath
+from shared.messages.codes import COMPLETED_CAUSES, GripperPart, OutcomeCause, SolidKind
 
 
 class MotionStatus(StrEnum):
@@ -63,14 +64,31 @@ class CommandStatus(StrEnum):
 
 
 class MotionOutcome(Message):
-    """What became of a MotionRequest or GripperCommand (`command_id` = its id)."""
+    """What became of a MotionRequest or GripperCommand (`command_id` = its id): `status`
+    how it ended, `cause` why (for decisions), `reason` the same for people."""
+
+    SCHEMA_VERSION: ClassVar[int] = 2
 
     command_id: int = Field(ge=0)
     kind: str = Field(pattern="^(motion|gripper)$")
     status: CommandStatus
+    cause: OutcomeCause
+    stopped_by: str | None = Field(None, description="the stop's source, with STOP_COMMAND")
     reason: str = ""
     travelled_m: float = Field(0.0, ge=0, description="TCP path length executed")
     final_tcp: Pose | None = None
+
+    @model_validator(mode="after")
+    def _cause_fits(self) -> MotionOutcome:
+        accepted = self.status is CommandStatus.ACCEPTED
+        completed = self.status is CommandStatus.COMPLETED
+        if accepted != (self.cause is OutcomeCause.ACCEPTED) or completed != (
+            self.cause in COMPLETED_CAUSES
+        ):
+            raise ValueError(f"cause: {self.cause.value} cannot end as {self.status.value}")
+        if (self.cause is OutcomeCause.STOP_COMMAND) != (self.stopped_by is not None):
+            raise ValueError("stopped_by: the source of a stop, and only of a stop")
+        return self
 
 
 class GripperCommand(Message):
@@ -95,10 +113,14 @@ class StopCommand(Message):
 
 
 class CollisionEvent(Message):
-    """The gripper touched a clip or an obstacle."""
+    """The gripper's `body` touched a solid of the scene: `scene.clips[solid_index]` or
+    `scene.obstacles[solid_index]`, as `solid` says."""
 
-    body: str = Field(description="gripper part: pad0, pad1, finger0, finger1, palm")
-    other: str = Field(description="what it touched, e.g. clip3, obstacle1")
+    SCHEMA_VERSION: ClassVar[int] = 2
+
+    body: GripperPart
+    solid: SolidKind
+    solid_index: int = Field(ge=0, description="0-based, in the scene's clips or obstacles")
     position_m: Annotated[F64Array, NdArray("float64", shape=(3,))]
     depth_m: float = Field(ge=0)
     force_n: float = Field(ge=0)

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import ClassVar, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from shared.abort_reasons import AbortReason
 from shared.arrays import Points3
@@ -52,11 +52,12 @@ class RouteStart(Message):
 
 
 class RouteSummary(Message):
-    """How a route ended, published once when it does."""
+    """How a route ended, published once when it does: `cause` for decisions, `reason`
+    (which starts with its value) for people."""
+
+    SCHEMA_VERSION: ClassVar[int] = 2
 
     route_id: str
-    SCHEMA_VERSION = 2
-
     outcome: Literal["routed", "aborted"]
     cause: AbortReason | None = Field(None, description="why it was aborted (None: routed)")
     reason: str
@@ -68,3 +69,9 @@ class RouteSummary(Message):
     motion_s: float = Field(ge=0)
     executed_path_m: Points3
     planned_paths_m: tuple[Points3, ...] = ()
+
+    @model_validator(mode="after")
+    def _reason_fits(self) -> RouteSummary:
+        if (self.outcome == "aborted") != (self.cause is not None):
+            raise ValueError("cause: required for an aborted route, and only then")
+        return self

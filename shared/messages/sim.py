@@ -8,24 +8,27 @@ tests and pictures may read them.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from shared.arrays import F64Array, NdArray, Points3
 from shared.messages.base import Message, Pose, QuaternionPath
+from shared.messages.codes import GripperPart, SolidKind
 
 Vec3Array = Annotated[F64Array, NdArray("float64", shape=(3,))]
 PadForces = Annotated[F64Array, NdArray("float64", shape=(2, 5, 4))]
 
 
 class SimContact(BaseModel):
-    """A gripper part touching a clip or an obstacle."""
+    """A gripper part touching a clip or an obstacle (index in the scene's clips or
+    obstacles)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    body: str
-    other: str
+    body: GripperPart
+    solid: SolidKind
+    solid_index: int = Field(ge=0)
     position_m: Vec3Array
     depth_m: float = Field(ge=0)
     force_n: float = Field(ge=0)
@@ -49,7 +52,10 @@ class SimCommand(Message):
 
 
 class SimRobotState(Message):
-    """The simulated robot's measured state (250 Hz)."""
+    """The simulated robot's measured state (250 Hz); `link_lost`: the fault is the command
+    link's timeout, which the next command clears."""
+
+    SCHEMA_VERSION: ClassVar[int] = 2
 
     sim_time_s: float = Field(ge=0)
     tcp: Pose
@@ -58,6 +64,13 @@ class SimRobotState(Message):
     motion_id: int = Field(0, ge=0)
     contacts: tuple[SimContact, ...] = ()
     fault: str | None = None
+    link_lost: bool = False
+
+    @model_validator(mode="after")
+    def _link_fault(self) -> SimRobotState:
+        if self.link_lost and self.fault is None:
+            raise ValueError("link_lost: a lost link is a fault, and fault is None")
+        return self
 
 
 class SimPadForces(Message):

@@ -14,6 +14,7 @@ from services.commands.route import route_once
 from services.recorder.drivers.mcap_read import iter_recorded
 from services.routing_supervisor.settings import Settings as SupervisorSettings
 from shared import keys
+from shared.abort_reasons import AbortReason
 from shared.bus import ZenohBus
 from shared.messages import (
     Empty,
@@ -77,7 +78,7 @@ async def test_an_operator_stop_aborts_the_route(tmp_path: Path) -> None:
     )
     assert sent
     assert summary.outcome == "aborted"
-    assert summary.reason.startswith("operator stop")
+    assert summary.cause is AbortReason.OPERATOR_STOP, summary.reason
     assert summary.clips_inserted == ()
 
 
@@ -94,7 +95,7 @@ async def test_without_reshaping_configuration_iii_ends_stuck(tmp_path: Path) ->
         env={"RECORDER_OUTPUT_DIR": str(tmp_path)},
     )
     assert summary.outcome == "aborted"
-    assert summary.reason.startswith("planner stuck")
+    assert summary.cause is AbortReason.PLANNER_STUCK, summary.reason
     assert summary.collisions == 0
 
 
@@ -167,7 +168,7 @@ async def test_opening_the_fingers_mid_route_is_a_lost_cable(tmp_path: Path) -> 
     )
     assert sent
     assert summary.outcome == "aborted"
-    assert summary.reason.startswith("cable lost")
+    assert summary.cause is AbortReason.CABLE_LOST, summary.reason
 
 
 @pytest.mark.timeout(420)
@@ -193,7 +194,7 @@ async def test_frozen_tactile_gateway_holds_then_aborts_as_stale(tmp_path: Path)
     assert len(frozen) == 2  # it was frozen (the cell is down now; thawing is harmless)
     _thaw(frozen[1])
     assert summary.outcome == "aborted"
-    assert summary.reason.startswith("a service missing or stale")
+    assert summary.cause is AbortReason.SERVICE_MISSING, summary.reason
     assert "tactile" in summary.reason
 
 

@@ -234,7 +234,6 @@ async def test_the_default_scenario_routes_through_the_hardware_drivers(tmp_path
         assert summary.clips_inserted == (2,)
         assert truth.captured == (True, True, True)
     else:
-        allowed = tuple(r.value for r in WORLD_REASONS)
-        assert summary.reason.startswith(allowed), summary.reason
+        assert summary.cause in WORLD_REASONS, summary.reason
         assert set(summary.clips_inserted) <= {2}
     assert await asyncio.to_thread(lambda: sorted(recordings.glob("*.mcap")))

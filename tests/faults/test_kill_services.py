@@ -82,7 +82,6 @@ RESUMING = (
     keys.FIELD_PLANNER,
     keys.ROBOT_GATEWAY,
 )
-ROUTE_ENDINGS = tuple(r.value for r in WORLD_REASONS)
 
 
 @dataclass
@@ -298,7 +297,7 @@ async def test_sigkill_mid_route(victim: str, tmp_path: Path) -> None:
         assert "holding" in probe.states_after  # it held ...
         assert probe.back_ns is not None  # ... until the launcher had the victim back ...
         if summary.outcome == "aborted":  # ... and went on: no stale or missing abort
-            assert summary.reason.startswith(ROUTE_ENDINGS), summary.reason
+            assert summary.cause in WORLD_REASONS, summary.reason
         else:
             assert summary.clips_inserted == (2,)
     elif victim == keys.ROUTING_SUPERVISOR:

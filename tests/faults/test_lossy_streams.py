@@ -28,7 +28,6 @@ pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
 LOSSY = StreamFaults(drop=0.1, jitter_s=0.05)
-ROUTE_ENDINGS = tuple(r.value for r in WORLD_REASONS)
 
 
 @dataclass
@@ -126,7 +125,7 @@ async def test_a_pad_stream_frozen_for_a_second_holds_then_resumes(tmp_path: Pat
     assert "holding" in probe.states_after
     assert summary.collisions == 0
     if summary.outcome == "aborted":  # not for the freeze: it held and went on
-        assert summary.reason.startswith(ROUTE_ENDINGS), summary.reason
+        assert summary.cause in WORLD_REASONS, summary.reason
     else:
         assert truth is not None
         assert truth.captured == (True, True, True)

@@ -28,7 +28,7 @@ from shared.bus import ZenohBus
 from shared.codec import encoding_for
 from shared.errors import RequestError
 from shared.launcher import Launcher, running_cell
-from shared.messages import CableShape, Empty, Health, PlanResult
+from shared.messages import CableShape, Empty, ErrorCode, Health, PlanResult
 from shared.scene import load_scene
 from shared.service_table import SERVICE_TABLE
 from shared.zenoh_config import client_config
@@ -38,7 +38,6 @@ pytestmark = [pytest.mark.integration, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[2]
 CELL = "fuzz"
 CELL_ROUTE = "fuzz-route"
-ROUTE_ENDINGS = tuple(r.value for r in WORLD_REASONS)
 PER_KEY = 1000
 
 # Who listens to what (topic table name → subscribing services).
@@ -129,7 +128,7 @@ async def _flood(launcher: Launcher, payloads: list[bytes]) -> None:
                         reply,
                         timeout_s=10,
                     )
-                assert info.value.code == "invalid_request"
+                assert info.value.code is ErrorCode.INVALID_REQUEST
         for service, count in sent.items():
             want = before[service].counters.get("decode_errors", 0) + count
             for _ in range(300):  # the flood is still being worked off: poll the counter
@@ -179,7 +178,7 @@ async def test_a_route_runs_through_a_flood_of_bad_payloads(tmp_path: Path) -> N
     if summary.outcome == "routed":
         assert truth.captured == (True, True, True)
     else:  # what the undisturbed default route also ends with, on a bad run
-        assert summary.reason.startswith(ROUTE_ENDINGS), summary.reason
+        assert summary.cause in WORLD_REASONS, summary.reason
 
 
 @dataclass

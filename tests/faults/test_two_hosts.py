@@ -48,6 +48,7 @@ from shared.messages import (
     Health,
     MotionOutcome,
     MotionRequest,
+    OutcomeCause,
     RouteStart,
     RouteSummary,
     RoutingStatus,
@@ -331,8 +332,7 @@ async def test_the_default_scenario_routes_across_the_link(hosts: Hosts, tmp_pat
         assert summary.clips_inserted == (2,)
         assert truth.captured == (True, True, True)
     else:
-        allowed = tuple(r.value for r in WORLD_REASONS)
-        assert summary.reason.startswith(allowed), summary.reason
+        assert summary.cause in WORLD_REASONS, summary.reason
         assert set(summary.clips_inserted) <= {2}
 
 
@@ -446,7 +446,7 @@ async def test_cutting_the_link_mid_route_stops_the_robot(hosts: Hosts, tmp_path
                         and outcome.status != CommandStatus.ACCEPTED
                     ):
                         break
-            assert outcome.reason.startswith("deadman"), outcome.reason
+            assert outcome.cause is OutcomeCause.DEADMAN, outcome.reason
             halt = await asyncio.wait_for(_halt_after(commands, cut_ns), 5)
             halt_s = (halt.stamp_ns - cut_ns) / 1e9
         finally:

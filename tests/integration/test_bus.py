@@ -14,7 +14,7 @@ from shared import keys
 from shared.bus import ZenohBus
 from shared.codec import encode, encoding_for
 from shared.errors import BusError, RequestError
-from shared.messages import Empty, Health, Message, Pose, RobotState, StopCommand
+from shared.messages import Empty, ErrorCode, Health, Message, Pose, RobotState, StopCommand
 from shared.messages.robot import MotionStatus
 
 pytestmark = pytest.mark.integration
@@ -102,7 +102,7 @@ async def test_request_reply_and_error_replies(open_bus: OpenBus) -> None:
     # A request of the wrong type is answered with an ErrorReply, not silence.
     with pytest.raises(RequestError) as info:
         await client.request(key, StopCommand(reason="x", source="y"), Health, timeout_s=5)
-    assert info.value.code == "invalid_request"
+    assert info.value.code is ErrorCode.INVALID_REQUEST
     assert server_bus.counters.requests_failed == 1
     task.cancel()
     with pytest.raises(BusError):

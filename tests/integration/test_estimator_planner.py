@@ -17,6 +17,7 @@ from shared.bus import ZenohBus
 from shared.errors import RequestError
 from shared.messages import (
     CableShape,
+    ErrorCode,
     LocalShapeEstimate,
     PlanRequest,
     PlanResult,
@@ -80,7 +81,7 @@ async def test_shape_then_plan_over_zenoh(services: None, open_bus: OpenBus) -> 
             CableShape,
             timeout_s=30,
         )
-    assert info.value.code == "impossible"
+    assert info.value.code is ErrorCode.IMPOSSIBLE
     assert "mm" in info.value.detail
 
     c1 = scene.clips[0]

@@ -46,6 +46,7 @@ ALLOWED_SHARED = {
     "shared.params",
     "shared.tactile_layout",
     "shared.errors",
+    "shared.messages.codes",  # enums only, standard library
     "shared.scene",
 }
 

@@ -11,14 +11,16 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from shared.arrays import F64Array
+from shared.messages.codes import GripperPart, SolidKind
 
 
 @dataclass(frozen=True)
 class Contact:
     """The gripper touching something it must not (reported by the device or simulation)."""
 
-    body: str  # gripper part: pad0, pad1, finger0, finger1, palm
-    other: str  # what it touched: clip<i>, obstacle<k>
+    body: GripperPart
+    solid: SolidKind
+    solid_index: int  # 0-based, in the scene's clips or obstacles
     position_m: F64Array  # (3,)
     depth_m: float
     force_n: float
@@ -35,6 +37,7 @@ class RobotSample:
     moving: bool  # a path is being executed
     joints_rad: F64Array | None = None
     fault: str | None = None  # the device reports a fault; the gateway stops
+    link_lost: bool = False  # the fault is the command link's timeout (the next command clears it)
     contacts: tuple[Contact, ...] = ()  # touches detected during this sample
 
 

@@ -22,7 +22,6 @@ from shared.messages import SimCommand, SimRobotState
 from shared.ordering import NewerOnly
 
 log = logging.getLogger("cableroute.robot_gateway.sim")
-_LINK_LOST = "command link lost"
 
 
 class SimRobotDriver:
@@ -65,7 +64,7 @@ class SimRobotDriver:
             raise DriverError("driver not open")
         while True:
             state = await self._sub.recv()
-            if state.fault is None or not state.fault.startswith(_LINK_LOST):
+            if not state.link_lost:
                 return
 
     async def close(self) -> None:
@@ -93,8 +92,10 @@ class SimRobotDriver:
             gripper_opening_m=state.gripper_opening_m,
             moving=state.moving,
             fault=state.fault,
+            link_lost=state.link_lost,
             contacts=tuple(
-                Contact(c.body, c.other, c.position_m, c.depth_m, c.force_n) for c in state.contacts
+                Contact(c.body, c.solid, c.solid_index, c.position_m, c.depth_m, c.force_n)
+                for c in state.contacts
             ),
         )
 

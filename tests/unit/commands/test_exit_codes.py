@@ -16,6 +16,7 @@ from services.commands.packaged import scenarios_dir, scene_file
 from services.recorder.drivers.mcap_read import RecordingError
 from shared.errors import BusError, ConfigError, DriverError, RequestError, SceneError
 from shared.launcher import LaunchError
+from shared.messages import ErrorCode
 from shared.runtime import EXIT_CONFIG, EXIT_FAILURE, EXIT_OK
 
 REPO = Path(__file__).resolve().parents[3]
@@ -69,7 +70,7 @@ def test_a_service_main_run_in_process_gives_our_code() -> None:
         (RecordingError("x"), codes.EXIT_BAD_INPUT),
         (FileNotFoundError(errno.ENOENT, "No such file or directory", "a.yaml"), 2),
         (BusError("x"), codes.EXIT_CANNOT_RUN),
-        (RequestError("busy", "x"), codes.EXIT_CANNOT_RUN),
+        (RequestError(ErrorCode.BUSY, "x"), codes.EXIT_CANNOT_RUN),
         (DriverError("x"), codes.EXIT_CANNOT_RUN),
         (TimeoutError("x"), codes.EXIT_CANNOT_RUN),
         (LaunchError("sim_cell exited with code 1"), codes.EXIT_CANNOT_RUN),

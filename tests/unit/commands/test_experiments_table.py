@@ -8,6 +8,7 @@ import numpy as np
 
 from services.commands.experiments import Run, _markdown, _row
 from services.commands.route import held_clips
+from shared.abort_reasons import AbortReason
 from shared.messages import RouteSummary, SimTruth
 from shared.scene import load_scene
 
@@ -18,6 +19,7 @@ def summary(outcome: str, clips: tuple[int, ...], collisions: int = 0) -> RouteS
     return RouteSummary(
         route_id="r",
         outcome=outcome,
+        cause=None if outcome == "routed" else AbortReason.PLANNER_STUCK,
         reason="" if outcome == "routed" else "planner stuck: no_progress",
         clips_inserted=clips,
         collisions=collisions,

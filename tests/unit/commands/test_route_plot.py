@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from services.commands.route_plot import plot_route, plot_routes
+from shared.abort_reasons import AbortReason
 from shared.messages import RouteSummary, SimTruth
 from shared.testing import two_clip_scene
 
@@ -16,7 +17,8 @@ def _summary(outcome: str) -> RouteSummary:
     return RouteSummary(
         route_id="r",
         outcome=outcome,
-        reason="",
+        cause=None if outcome == "routed" else AbortReason.PLANNER_STUCK,
+        reason="" if outcome == "routed" else "planner stuck: no_progress",
         clips_inserted=(),
         collisions=0,
         max_bending_strain=0.01,

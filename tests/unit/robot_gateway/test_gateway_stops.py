@@ -8,6 +8,7 @@ import logging
 from typing import Any, cast
 
 import numpy as np
+import pytest
 
 from services.robot_gateway.app import Gateway
 from services.robot_gateway.drivers.base import PathCommand, RobotDriver, RobotSample
@@ -20,6 +21,7 @@ from shared.messages import (
     Message,
     MotionOutcome,
     MotionRequest,
+    OutcomeCause,
     StopCommand,
 )
 from shared.runtime import ServiceContext
@@ -121,8 +123,8 @@ def _motion(motion_id: int, clock: Clock | None = None) -> MotionRequest:
     )
 
 
-def _outcomes(bus: _Bus) -> list[tuple[int, CommandStatus, str]]:
-    return [(m.command_id, m.status, m.reason) for m in bus.sent if isinstance(m, MotionOutcome)]
+def _outcomes(bus: _Bus) -> list[tuple[int, CommandStatus, OutcomeCause]]:
+    return [(m.command_id, m.status, m.cause) for m in bus.sent if isinstance(m, MotionOutcome)]
 
 
 async def test_a_stop_for_the_running_motion_stops_it() -> None:
@@ -130,7 +132,7 @@ async def test_a_stop_for_the_running_motion_stops_it() -> None:
     await gw.on_motion(_motion(3))
     await gw.on_stop(StopCommand(reason="held", source="routing_supervisor", motion_id=3))
     assert driver.calls == ["follow 3", "halt"]
-    assert _outcomes(bus)[-1][:2] == (3, CommandStatus.STOPPED)
+    assert _outcomes(bus)[-1] == (3, CommandStatus.STOPPED, OutcomeCause.STOP_COMMAND)
 
 
 async def test_a_late_stop_for_an_earlier_motion_does_not_stop_the_next() -> None:
@@ -147,7 +149,7 @@ async def test_a_stop_that_overtakes_its_motion_keeps_that_motion_from_starting(
     await gw.on_stop(StopCommand(reason="held", source="routing_supervisor", motion_id=5))
     await gw.on_motion(_motion(5))
     assert "follow 5" not in driver.calls
-    assert _outcomes(bus)[-1] == (5, CommandStatus.REJECTED, "stopped before it ran")
+    assert _outcomes(bus)[-1] == (5, CommandStatus.REJECTED, OutcomeCause.CANCELLED)
 
 
 async def test_an_operator_stop_stops_whatever_runs() -> None:
@@ -155,7 +157,9 @@ async def test_an_operator_stop_stops_whatever_runs() -> None:
     await gw.on_motion(_motion(6))
     await gw.on_stop(StopCommand(reason="button", source="operator"))
     assert driver.calls[-1] == "halt"
-    assert _outcomes(bus)[-1][:2] == (6, CommandStatus.STOPPED)
+    assert _outcomes(bus)[-1] == (6, CommandStatus.STOPPED, OutcomeCause.STOP_COMMAND)
+    last = [m for m in bus.sent if isinstance(m, MotionOutcome)][-1]
+    assert last.stopped_by == "operator"
 
 
 async def test_the_deadman_stops_a_motion_as_the_heartbeat_turns_deadman_s_old() -> None:
@@ -169,11 +173,9 @@ async def test_the_deadman_stops_a_motion_as_the_heartbeat_turns_deadman_s_old()
         assert driver.calls == ["follow 7"]
         await clock.advance_to(t0 + 0.1)
         assert driver.calls == ["follow 7", "halt"]
-        assert _outcomes(bus)[-1] == (
-            7,
-            CommandStatus.STOPPED,
-            "deadman: supervisor silent for 0.100 s",
-        )
+        assert _outcomes(bus)[-1] == (7, CommandStatus.STOPPED, OutcomeCause.DEADMAN)
+        last = [m for m in bus.sent if isinstance(m, MotionOutcome)][-1]
+        assert last.reason == "deadman: supervisor silent for 0.100 s"
     finally:
         watch.cancel()
 
@@ -208,6 +210,34 @@ async def test_a_motion_started_on_a_stale_heartbeat_stops_at_its_first_sample()
         await gw.on_motion(_motion(9, clock))
         await gw.on_sample(gw.sample, clock.now_s)
         assert driver.calls == ["follow 9", "halt"]
-        assert _outcomes(bus)[-1][:2] == (9, CommandStatus.STOPPED)
+        assert _outcomes(bus)[-1] == (9, CommandStatus.STOPPED, OutcomeCause.DEADMAN)
     finally:
         watch.cancel()
+
+
+def _faulted(gw: Gateway, fault: str, link_lost: bool) -> RobotSample:
+    assert gw.sample is not None
+    return RobotSample(
+        stamp_ns=gw.sample.stamp_ns,
+        tcp_position_m=gw.sample.tcp_position_m,
+        tcp_orientation_wxyz=gw.sample.tcp_orientation_wxyz,
+        gripper_opening_m=0.01,
+        moving=False,
+        fault=fault,
+        link_lost=link_lost,
+    )
+
+
+@pytest.mark.parametrize(
+    ("link_lost", "cause"), [(True, OutcomeCause.LINK_LOST), (False, OutcomeCause.ROBOT_FAULT)]
+)
+async def test_a_fault_says_whether_the_link_was_lost(link_lost: bool, cause: OutcomeCause) -> None:
+    gw, bus, _ = _gateway()
+    await gw.on_motion(_motion(7))
+    now = SystemClock().monotonic()
+    await gw.on_sample(_faulted(gw, "the controller says so", link_lost), now)
+    await gw.on_motion(_motion(8))
+    assert _outcomes(bus)[-2:] == [
+        (7, CommandStatus.STOPPED, cause),
+        (8, CommandStatus.REJECTED, cause),
+    ]

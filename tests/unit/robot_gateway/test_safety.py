@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from services.robot_gateway.safety import Limits, check_motion, distance_to_polyline_m
+from shared.messages import OutcomeCause
 
 LIMITS = Limits((0.0, -0.5, 0.0), (1.0, 0.5, 0.5), 0.25, 0.02, 1.0, 0.02)
 TCP = np.array([0.5, 0.0, 0.1])
@@ -21,19 +22,28 @@ def test_a_motion_inside_every_limit_may_run() -> None:
 
 
 @pytest.mark.parametrize(
-    ("path", "speed", "age", "words"),
+    ("path", "speed", "age", "cause", "words"),
     [
-        (_path((0.51, 0.0, 0.1), (1.2, 0.0, 0.1)), 0.15, 0.05, "outside the workspace"),
-        (_path((0.51, 0.0, 0.1)), 0.3, 0.05, "exceeds the limit"),
-        (_path((0.51, 0.0, 0.1)), 0.15, 2.0, "old"),
-        (_path((0.51, 0.0, 0.1)), 0.15, -5.0, "future"),
-        (_path((0.6, 0.0, 0.1), (0.61, 0.0, 0.1)), 0.15, 0.05, "starts"),
+        (
+            _path((0.51, 0.0, 0.1), (1.2, 0.0, 0.1)),
+            0.15,
+            0.05,
+            OutcomeCause.WORKSPACE,
+            "outside the workspace",
+        ),
+        (_path((0.51, 0.0, 0.1)), 0.3, 0.05, OutcomeCause.SPEED_LIMIT, "exceeds the limit"),
+        (_path((0.51, 0.0, 0.1)), 0.15, 2.0, OutcomeCause.DATA_TOO_OLD, "old"),
+        (_path((0.51, 0.0, 0.1)), 0.15, -5.0, OutcomeCause.CLOCK_SKEW, "future"),
+        (_path((0.6, 0.0, 0.1), (0.61, 0.0, 0.1)), 0.15, 0.05, OutcomeCause.START_OFFSET, "starts"),
     ],
 )
-def test_refusals_say_why(path: np.ndarray, speed: float, age: float, words: str) -> None:
-    reason = check_motion(path, speed, TCP, age, LIMITS)
-    assert reason is not None
-    assert words in reason
+def test_refusals_name_the_limit_and_say_why(
+    path: np.ndarray, speed: float, age: float, cause: OutcomeCause, words: str
+) -> None:
+    refusal = check_motion(path, speed, TCP, age, LIMITS)
+    assert refusal is not None
+    assert refusal.cause is cause
+    assert words in refusal.detail
 
 
 def test_distance_to_a_polyline_is_exact() -> None:

@@ -25,6 +25,7 @@ from shared.messages import (
     GripperCommand,
     Message,
     MotionOutcome,
+    OutcomeCause,
     RouteSummary,
     StopCommand,
 )
@@ -71,7 +72,12 @@ def _as_route(body: Coroutine[Any, Any, None]) -> asyncio.Task[RouteSummary]:
 
 
 def _completed(command_id: int) -> MotionOutcome:
-    return MotionOutcome(command_id=command_id, kind="gripper", status=CommandStatus.COMPLETED)
+    return MotionOutcome(
+        command_id=command_id,
+        kind="gripper",
+        status=CommandStatus.COMPLETED,
+        cause=OutcomeCause.COMPLETED,
+    )
 
 
 def _grippers(bus: _Bus) -> list[int]:

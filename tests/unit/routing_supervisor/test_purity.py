@@ -31,6 +31,7 @@ ALLOWED_SHARED = {
     "shared.scene",
     "shared.tactile_layout",
     "shared.errors",
+    "shared.messages.codes",  # enums only, standard library
 }
 FORBIDDEN_STDLIB = {"time", "logging", "asyncio", "random"}
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from services.shape_estimator.errors import ShapeRequestError
+from services.shape_estimator.errors import NotConvergedError, ShapeRequestError
 from services.shape_estimator.estimate import TcpHold, estimate_shape
 from shared.errors import CableRouteError
 from shared.params import ShapeParams
@@ -108,7 +108,7 @@ def test_non_positive_s_bar() -> None:
 
 def test_non_converging_solve_says_so_with_the_residual() -> None:
     with pytest.raises(
-        ShapeRequestError, match=r"did not converge in 2 iterations: .* [0-9.e+-]+ N"
+        NotConvergedError, match=r"did not converge in 2 iterations: .* [0-9.e+-]+ N"
     ):
         estimate_shape(default_scene(), [0, 1, 2, 3], None, PARAMS, max_iterations=2)
     capped = estimate_shape(

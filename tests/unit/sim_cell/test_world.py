@@ -16,6 +16,7 @@ from services.sim_cell.taxels import TAXEL_SIGMA_M, cell_integrals
 from services.sim_cell.world import SimWorld
 from shared import rotations
 from shared import tactile_layout as tl
+from shared.messages import GripperPart, SolidKind
 from shared.params import GripperGeometry
 from shared.scene import load_scene
 
@@ -29,6 +30,8 @@ from .cells import (
 )
 
 GRIPPER = GripperGeometry()
+CLIP_1 = (SolidKind.CLIP, 1)  # the scene's second clip
+OBSTACLE_0 = (SolidKind.OBSTACLE, 0)
 
 
 def _centroid_z(image: np.ndarray) -> float:
@@ -172,13 +175,13 @@ def test_touching_an_obstacle_is_a_collision_and_passing_clear_is_not() -> None:
     world.move_linear([0.3, 0.2, 0.135], IDENTITY, 0.05)
     run_until_done(world)
     world.step(50)
-    assert any(c.fixture == "obstacle 1" for c in world.collisions())
+    assert any((c.solid, c.solid_index) == OBSTACLE_0 for c in world.collisions())
     world.move_linear([0.3, 0.2, 0.2], IDENTITY, 0.15)
     run_until_done(world)
     world.step(50)
     hits = [e for e in world.events() if isinstance(e, Collision)]
     assert hits, "touching the obstacle raised no collision event"
-    assert {h.fixture for h in hits} == {"obstacle 1"}
+    assert {(h.solid, h.solid_index) for h in hits} == {OBSTACLE_0}
     top = max(hits, key=lambda h: h.force_n)
     assert top.depth_m > 0.0
     assert top.force_n > 0.1
@@ -336,10 +339,15 @@ def test_coming_down_on_a_clip_is_a_collision_with_that_clip() -> None:
     world.step(50)
     touching = world.collisions()
     assert touching
-    assert {c.fixture for c in touching} == {"clip 2"}
+    assert {(c.solid, c.solid_index) for c in touching} == {CLIP_1}
     world.move_linear(clip + np.array([0.0, 0.0, 0.05]), IDENTITY, 0.05)
     run_until_done(world)
     hits = [e for e in world.events() if isinstance(e, Collision)]
     assert hits
-    assert {h.fixture for h in hits} == {"clip 2"}
-    assert all(h.gripper_part.startswith(("finger", "pad")) for h in hits)
+    assert {(h.solid, h.solid_index) for h in hits} == {CLIP_1}
+    assert {h.gripper_part for h in hits} <= {
+        GripperPart.FINGER0,
+        GripperPart.FINGER1,
+        GripperPart.PAD0,
+        GripperPart.PAD1,
+    }
