@@ -13,8 +13,8 @@ from services.commands.workspace_check import Box, TcpMoves, workspace_problems
 from services.routing_supervisor.clipping import ClippingParams
 from services.routing_supervisor.settings import Settings as SupervisorSettings
 from services.shape_estimator.errors import ShapeRequestError
-from services.sim_cell.mjcf.gripper import FINGER_REACH_M
 from shared.cell_config import CellConfig
+from shared.gripper import GripperGeometry
 from shared.scene import Scene
 
 
@@ -24,16 +24,19 @@ def default_cell() -> Path:
 
 
 def palm_bottom_m(cell: CellConfig) -> float:
-    """Height (m) of the palm's bottom above the TCP along the approach axis: the simulated
-    gripper's (`sim_cell.mjcf.FINGER_REACH_M`) until the cell file describes the gripper."""
-    del cell  # the cell file does not describe its gripper yet
-    return FINGER_REACH_M
+    """Height (m) of the palm's bottom above the TCP along the approach axis, from the cell
+    file's gripper."""
+    return cell.robot.gripper.geometry.palm.bottom_m
 
 
-def tcp_moves(settings: SupervisorSettings | None = None) -> TcpMoves:
-    """The routing supervisor's geometry, from its settings (defaults and environment)."""
+def tcp_moves(
+    settings: SupervisorSettings | None = None, gripper: GripperGeometry | None = None
+) -> TcpMoves:
+    """The routing supervisor's geometry, from its settings (defaults and environment), with
+    `gripper` (default: the simulated cell's)."""
     s = settings if settings is not None else SupervisorSettings()
     return TcpMoves(
+        gripper=gripper if gripper is not None else GripperGeometry(),
         start_arc_m=s.start_arc_m,
         clear_after_clip_m=s.clear_after_clip_m,
         grasp_clearance_m=s.grasp_clearance_m,
@@ -59,7 +62,7 @@ def generator_cell(cell: CellConfig) -> Cell:
         box=workspace_box(cell),
         board_z_m=board_z,
         palm_bottom_m=palm_bottom_m(cell),
-        moves=tcp_moves(),
+        moves=tcp_moves(gripper=cell.robot.gripper.geometry),
     )
 
 
@@ -70,7 +73,9 @@ def refusal(scene: Scene, cell: CellConfig) -> str | None:
         stages = stage_shapes(scene)
     except ShapeRequestError as exc:
         return f"no shape estimate of the cable for the workspace check: {exc}"
-    problems = workspace_problems(scene, stages, workspace_box(cell), tcp_moves())
+    problems = workspace_problems(
+        scene, stages, workspace_box(cell), tcp_moves(gripper=cell.robot.gripper.geometry)
+    )
     if not problems:
         return None
     more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""

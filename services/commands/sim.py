@@ -27,6 +27,7 @@ import numpy as np
 
 from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_DONE, fail
 from services.commands.outputs import picture_file
+from shared.cell_config import gripper_of
 from shared.errors import ConfigError, DriverError
 from shared.scene import Scene, load_scene
 
@@ -59,6 +60,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--edges", type=int, default=80, help="hose edges (default 80)")
     p.add_argument("--snapshot", type=Path, default=None, help="write an offscreen PNG")
     p.add_argument("--view", action="store_true", help="open MuJoCo's viewer")
+    p.add_argument(
+        "--cell", type=Path, help="cell file whose gripper to build (default: the simulated one)"
+    )
     p.set_defaults(func=run)
 
 
@@ -74,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
         return fail("sim", "--view needs a display (DISPLAY is not set)", EXIT_BAD_INPUT)
     try:
         scene = load_scene(args.scene)
+        gripper = gripper_of(args.cell)
         snapshot = None if args.snapshot is None else picture_file(args.snapshot)
     except ConfigError as exc:
         return fail("sim", exc, EXIT_BAD_INPUT)
@@ -83,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
 
     cpu0 = time.process_time()
     try:
-        world = SimWorld(scene, scene.planner.gripper, rng=None, n_edges=args.edges, settle_s=0.0)
+        world = SimWorld(scene, gripper, rng=None, n_edges=args.edges, settle_s=0.0)
         took_s = world.settle(args.settle_s)
     except (DriverError, ValueError) as exc:
         return fail("sim", exc, EXIT_BAD_INPUT)

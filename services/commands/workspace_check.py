@@ -28,6 +28,7 @@ from services.commands.scene_shapes import Stage
 from services.routing_supervisor.clipping import ClippingParams, clipping_poses, grasp_before_m
 from services.routing_supervisor.pose import TcpPose
 from shared.arrays import F64Array
+from shared.gripper import GripperGeometry
 from shared.scene import Scene
 
 _UP = np.array([0.0, 0.0, 1.0])
@@ -63,12 +64,14 @@ class Box:
 class TcpMoves:
     """The routing supervisor's geometry: where it closes on the cable past clip 1, where
     it closes again past a clip it filled, the grasp's clearance from the next clip, and
-    the clipping skill's parameters (its `grasp_before_m` is replaced clip by clip)."""
+    the clipping skill's parameters (its `grasp_before_m` is replaced clip by clip), and
+    the cell's gripper."""
 
     start_arc_m: float
     clear_after_clip_m: float
     grasp_clearance_m: float
     clipping: ClippingParams
+    gripper: GripperGeometry
 
 
 def _horizontal(v: F64Array) -> F64Array:
@@ -98,7 +101,7 @@ def workspace_problems(
             problems.append(f"{label} at {why}")
 
     check("clip 1", np.asarray(scene.clips[0].position_m))
-    gripper = scene.planner.gripper
+    gripper = moves.gripper
     for k in range(1, n - 1):
         clip = scene.clips[k]
         name = f"clip {k + 1}"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import ClassVar
 
 from pydantic import Field
@@ -16,6 +17,12 @@ class Settings(ServiceSettings):
 
     model_config = SettingsConfigDict(env_prefix="ROUTING_SUPERVISOR_", extra="forbid", frozen=True)
     service: ClassVar[str] = "routing_supervisor"
+
+    cell_file: Path | None = Field(
+        None,
+        description="cell file (CABLEROUTE_CELL_FILE): the gripper's geometry, sent to the "
+        "planner with every plan request; none: the simulated cell's gripper",
+    )
 
     # The robot gateway's deadman watches this heartbeat: keep it well under its 100 ms.
     heartbeat_period_s: float = Field(0.02, gt=0)
@@ -57,8 +64,8 @@ class Settings(ServiceSettings):
     past_solid_within_m: float = Field(
         0.008,
         ge=0,
-        description="keep the fingers at D for a step whose planned path brings the "
-        "planner's finger footprint this close to a solid",
+        description="keep the fingers at D for a step whose planned path brings a gripper "
+        "body's footprint (fingers, palm, ...) this close to a solid",
     )
     press_force_n: float = Field(
         5.0,

@@ -44,14 +44,13 @@ class ErrorCode(StrEnum):
     BUSY = "busy"  # too many requests waiting
 
 
-class GripperPart(StrEnum):
-    """A part of the gripper that can touch a solid (`CollisionEvent.body`)."""
-
-    PAD0 = "pad0"
-    PAD1 = "pad1"
-    FINGER0 = "finger0"
-    FINGER1 = "finger1"
-    PALM = "palm"
+GripperPart = str
+"""A body of the gripper that can touch a solid (`CollisionEvent.body`): pad0, pad1,
+finger0, finger1, or the name of a block of the cell file's gripper (palm, housing, wrist,
+...): names the cell file gives, so a string, not an enum (`GRIPPER_PART_PATTERN`)."""
+GRIPPER_PART_PATTERN = r"^[a-z][a-z0-9_]*$"
+PADS = ("pad0", "pad1")
+FINGERS = ("finger0", "finger1")
 
 
 class SolidKind(StrEnum):

@@ -7,8 +7,9 @@ from typing import Annotated
 from pydantic import Field
 
 from shared.arrays import F64Array, NdArray, Points3
+from shared.gripper import GripperGeometry
 from shared.messages.base import Message, Pose, QuaternionPath
-from shared.params import FieldParams, GripperGeometry
+from shared.params import FieldParams
 from shared.scene import Scene
 
 Vec3Array = Annotated[F64Array, NdArray("float64", shape=(3,))]
@@ -58,6 +59,6 @@ class PlanResult(Message):
     plan_ms: float = Field(ge=0)
     clearance_m: float | None = Field(
         None,
-        description="the smallest gap between the fingers (the planner's footprint) and any "
-        "solid along the path; None with no solid in reach",
+        description="the smallest gap between any gripper body (the planner's footprints: "
+        "pads, fingers, palm, ...) and any solid along the path; None with no solid in reach",
     )

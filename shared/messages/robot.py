@@ -9,7 +9,13 @@ from pydantic import Field, model_validator
 
 from shared.arrays import F64Array, NdArray, Points3
 from shared.messages.base import Message, Pose, QuaternionPath
-from shared.messages.codes import COMPLETED_CAUSES, GripperPart, OutcomeCause, SolidKind
+from shared.messages.codes import (
+    COMPLETED_CAUSES,
+    GRIPPER_PART_PATTERN,
+    GripperPart,
+    OutcomeCause,
+    SolidKind,
+)
 
 
 class MotionStatus(StrEnum):
@@ -118,7 +124,12 @@ class CollisionEvent(Message):
 
     SCHEMA_VERSION: ClassVar[int] = 2
 
-    body: GripperPart
+    body: GripperPart = Field(
+        pattern=GRIPPER_PART_PATTERN,
+        max_length=32,
+        description="the gripper body: pad0, pad1, finger0, finger1 or a block of the cell "
+        "file's gripper (palm, housing, wrist, ...)",
+    )
     solid: SolidKind
     solid_index: int = Field(ge=0, description="0-based, in the scene's clips or obstacles")
     position_m: Annotated[F64Array, NdArray("float64", shape=(3,))]

@@ -27,6 +27,8 @@ ALLOWED_SHARED = {
     "shared.abort_reasons",
     "shared.arrays",
     "shared.curve",
+    "shared.footprint",
+    "shared.gripper",
     "shared.params",
     "shared.scene",
     "shared.tactile_layout",

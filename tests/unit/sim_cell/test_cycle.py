@@ -16,8 +16,8 @@ from services.sim_cell.settings import Settings
 from services.sim_cell.world import SimWorld
 from shared.bus import BusCounters, RateLimitedLog, Subscription, ZenohBus
 from shared.clock import SystemClock
+from shared.gripper import GripperGeometry
 from shared.messages import Message, SimCommand, SimFaults, SimRobotState
-from shared.params import GripperGeometry
 from shared.runtime import ServiceContext
 
 from .cells import straight_scene
