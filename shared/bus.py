@@ -12,6 +12,8 @@ happen on the loop. Bad payloads are counted, logged at a limited rate and dropp
 - `request(key, req, reply_model)` / `serve(key, request_model, handler)`: request/reply
   over a queryable; an `ErrorReply` becomes a `RequestError`.
 - `declare_alive(key)` / `watch_alive(key_expr)`: liveliness tokens for presence.
+- `mailbox(key, depth)`: the newest `depth` samples, undecoded, taken when the taker wants
+  them (views that must never slow the cell: nothing wakes the loop, nothing queues).
 """
 
 from __future__ import annotations
@@ -185,6 +187,49 @@ class Subscription(Generic[M]):
         if self._undeclare is not None:
             self._undeclare()
             self._undeclare = None
+
+
+@dataclass(frozen=True)
+class RawSample:
+    """A sample as it arrived: its key, payload bytes and encoding string."""
+
+    key: str
+    payload: bytes
+    encoding: str
+
+
+class Mailbox:
+    """The newest `depth` samples of a key expression, put by Zenoh's thread, taken by anyone.
+
+    The callback only copies the bytes into a bounded deque (thread-safe appends): it wakes
+    nothing, and a sample arriving at a full box pushes the oldest out (`dropped` counts it).
+    """
+
+    def __init__(self, depth: int) -> None:
+        if depth < 1:
+            raise ValueError(f"depth must be >= 1, got {depth}")
+        self._box: collections.deque[RawSample] = collections.deque(maxlen=depth)
+        self.arrived = 0
+        self.taken = 0
+
+    def put(self, sample: RawSample) -> None:
+        """Keep `sample`, pushing out the oldest when full (called on Zenoh's thread)."""
+        self.arrived += 1
+        self._box.append(sample)
+
+    def take(self) -> list[RawSample]:
+        """Every sample kept, oldest first; the box is then empty."""
+        taken: list[RawSample] = []
+        with contextlib.suppress(IndexError):
+            while True:
+                taken.append(self._box.popleft())
+        self.taken += len(taken)
+        return taken
+
+    @property
+    def dropped(self) -> int:
+        """Samples pushed out before they were taken."""
+        return self.arrived - self.taken - len(self._box)
 
 
 Handler = Callable[[M], Awaitable[Message]]
@@ -422,6 +467,19 @@ class ZenohBus:
         zsub = self._session.declare_subscriber(key_expr, cb)
         self._closables.append(zsub.undeclare)
         return zsub.undeclare
+
+    def mailbox(self, key_expr: str, depth: int) -> Mailbox:
+        """A Mailbox of the newest `depth` samples under `key_expr` (undeclared on close)."""
+        box = Mailbox(depth)
+
+        def cb(sample: zenoh.Sample) -> None:
+            box.put(
+                RawSample(str(sample.key_expr), sample.payload.to_bytes(), str(sample.encoding))
+            )
+
+        zsub = self._session.declare_subscriber(key_expr, cb)
+        self._closables.append(zsub.undeclare)
+        return box
 
     def serve(
         self, key: str, model: type[M], handler: Callable[[M], Awaitable[Message]]
