@@ -53,6 +53,7 @@ SIM_CELL = "sim_cell"
 SIM_DEVICES = "sim_devices"  # the simulated cell's fake devices (hardware drivers on the sim)
 SIM = "sim"  # the key segment of the simulated cell's ground truth and driver links
 RECORDER = "recorder"
+VIEWER = "viewer"  # the live Foxglove view (optional: publishes nothing but its health)
 OPERATOR = "operator"
 
 SERVICES = (
@@ -331,6 +332,7 @@ TOPICS: tuple[TopicSpec, ...] = (
     _heartbeat(SIM_CELL),
     _heartbeat(SIM_DEVICES),
     _heartbeat(RECORDER),
+    _heartbeat(VIEWER),
 )
 
 QUERIES: tuple[QuerySpec, ...] = (
@@ -352,7 +354,7 @@ QUERIES: tuple[QuerySpec, ...] = (
     ),
     *(
         QuerySpec(f"{s}.health", s, "health", Empty, Health, "the service's health now")
-        for s in (*SERVICES, SIM_CELL, SIM_DEVICES, RECORDER)
+        for s in (*SERVICES, SIM_CELL, SIM_DEVICES, RECORDER, VIEWER)
     ),
 )
 

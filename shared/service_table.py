@@ -78,9 +78,19 @@ HARDWARE_SIM_TABLE: tuple[ServiceSpec, ...] = _behind_sim_devices(SERVICE_TABLE)
 names the ABB and pads drivers and sim_devices' addresses (deploy/cells/sim-devices.yaml)."""
 
 
+VIEWER = ServiceSpec(
+    "viewer",
+    "services.viewer",
+    "live Foxglove view of the cell (WebSocket, VIEWER_PORT)",
+)
+OPTIONAL_SERVICES: tuple[ServiceSpec, ...] = (VIEWER,)
+"""Services a cell runs only when asked (`up --view PORT`, `up --only ...,viewer`)."""
+
+
 def service(name: str) -> ServiceSpec:
-    """The row of the service called `name`."""
-    for spec in SERVICE_TABLE:
+    """The row of the service called `name` (of the table or the optional services)."""
+    for spec in (*SERVICE_TABLE, *OPTIONAL_SERVICES):
         if spec.name == name:
             return spec
-    raise KeyError(f"no service {name!r}; known: {[s.name for s in SERVICE_TABLE]}")
+    known = [s.name for s in (*SERVICE_TABLE, *OPTIONAL_SERVICES)]
+    raise KeyError(f"no service {name!r}; known: {known}")

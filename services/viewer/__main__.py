@@ -1,0 +1,3 @@
+from services.viewer.app import main
+
+main()
