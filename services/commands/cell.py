@@ -20,6 +20,7 @@ from services.commands.exit_codes import (
     from_service,
     run_service_main,
 )
+from services.commands.live_view import add_view_option, view_url, with_view
 from services.commands.packaged import scene_file
 from shared import keys
 from shared.bus import ZenohBus
@@ -28,7 +29,7 @@ from shared.launcher import launch
 from shared.logs import setup_logging
 from shared.messages import Empty, Health, StopCommand
 from shared.scene import load_scene
-from shared.service_table import SERVICE_TABLE, service
+from shared.service_table import OPTIONAL_SERVICES, SERVICE_TABLE, service
 from shared.zenoh_acl import local_secure_cell
 from shared.zenoh_config import client_config
 from shared.zenoh_credentials import PASSWORD_ENV, USER_ENV
@@ -65,7 +66,9 @@ def _up(args: argparse.Namespace) -> int:
             return fail("up", f"--only: {exc.args[0]}", EXIT_BAD_INPUT)
     scene = Path(args.scene).resolve() if args.scene else scene_file(DEFAULT_SCENE)
     load_scene(scene)  # a bad scene is the user's to fix now, not a service's to crash on
-    env = {"CABLEROUTE_SCENE_FILE": str(scene)}
+    specs, env = with_view(specs, {"CABLEROUTE_SCENE_FILE": str(scene)}, args.view)
+    if args.view is not None:
+        print(f"live view on {view_url(args.view)}", flush=True)
     if not args.secure:
         code = asyncio.run(launch(specs, cell=args.cell, port=args.port, extra_env=env))
         return from_service(code)
@@ -158,6 +161,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     up.add_argument(
         "--secure", action="store_true", help="router with fresh passwords and access control"
     )
+    add_view_option(up)
     up.set_defaults(func=_up)
 
     health = sub.add_parser("health", help="ask every service for its health")
@@ -171,7 +175,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     stop.add_argument("--timeout-s", type=float, default=2.0)
     stop.set_defaults(func=lambda a: asyncio.run(_stop(a)))
 
-    for spec in SERVICE_TABLE:
+    for spec in (*SERVICE_TABLE, *OPTIONAL_SERVICES):
         p = sub.add_parser(spec.name, help=f"run the {spec.name} service ({spec.about})")
         p.add_argument("--config", help="settings file")
         p.set_defaults(func=_run_service)

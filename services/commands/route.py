@@ -40,6 +40,7 @@ from services.commands.exit_codes import (
     code_for,
     fail,
 )
+from services.commands.live_view import add_view_option, view_url, with_view
 from services.commands.outputs import output_file, picture_file
 from shared import keys
 from shared.abort_reasons import AbortReason
@@ -297,6 +298,9 @@ def _run(args: argparse.Namespace) -> int:
         return fail(
             "route", f"refused: scene {scene.name} in cell {cell.name}: {why}", EXIT_BAD_INPUT
         )
+    specs, env = with_view(specs, env, args.view)
+    if args.view is not None:
+        print(f"live view          {view_url(args.view)}", flush=True)
     log_dir = Path(
         args.log_dir or f"recordings/logs/route-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}"
     )
@@ -364,5 +368,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "placed by this cell file (e.g. deploy/cells/sim-devices.yaml; set "
         "CABLEROUTE_RWS_PASSWORD)",
     )
+    add_view_option(p)
     add_planner_overrides(p)
     p.set_defaults(func=_run)
