@@ -17,10 +17,12 @@ from services.viewer.drivers.foxglove_sink import (
     GRIPPER_REDRAW_M,
     FoxgloveViews,
 )
+from shared.abort_reasons import AbortReason
 from shared.messages import (
     PlanResult,
     Pose,
     RobotState,
+    RouteSummary,
     RoutingEvent,
     SceneAnnouncement,
     SimTruth,
@@ -183,3 +185,32 @@ def test_the_executed_path_goes_out_in_chunks_and_a_new_route_clears_it(tmp_path
     assert len(last_of_route["entities"][0]["lines"][0]["points"]) == 3  # points 100 … 102
     assert [e["id"] for e in updates[-3]["entities"]] == ["executed.0", "executed.1"]
     assert [d["type"] for d in updates[-1]["deletions"]] == ["ALL"]  # the next route starts
+
+
+def test_a_route_summary_logs_how_the_route_ended(tmp_path: Path) -> None:
+    common = {
+        "collisions": 0,
+        "max_bending_strain": 0.0,
+        "steps": 7,
+        "compute_s": 1.0,
+        "motion_s": 2.0,
+        "executed_path_m": np.zeros((2, 3)),
+    }
+    routed = RouteSummary(
+        route_id="r1", outcome="routed", reason="routed", clips_inserted=(2, 3), **common
+    )
+    reason = f"{AbortReason.COLLISION}: pad0 touched clip 2"
+    aborted = RouteSummary(
+        route_id="r2",
+        outcome="aborted",
+        cause=AbortReason.COLLISION,
+        reason=reason,
+        clips_inserted=(),
+        **common,
+    )
+    got, _ = _export(tmp_path, [routed, aborted])
+    logs = [(r.message["level"], r.message["message"]) for r in got["/routing/log"]]
+    assert logs == [
+        ("INFO", "route r1 routed: clips inserted 2, 3"),
+        ("ERROR", f"route r2 aborted: clips inserted none ({reason})"),
+    ]
