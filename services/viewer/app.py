@@ -25,6 +25,7 @@ from services.viewer.drivers.foxglove_sink import FoxgloveViews
 from services.viewer.settings import Settings
 from shared import keys
 from shared.bus import Mailbox, RateLimitedLog
+from shared.cell_config import gripper_of
 from shared.codec import decode
 from shared.errors import ConfigError, DecodeError
 from shared.runtime import ServiceContext, service_main
@@ -101,6 +102,7 @@ async def run(ctx: ServiceContext) -> None:
         taxel_px=settings.taxel_px,
         executed_spacing_m=settings.executed_spacing_m,
         executed_period_ns=round(settings.executed_period_s * 1e9),
+        gripper=gripper_of(settings.cell_file),
     )
     listener = _LateSubscriber(asyncio.get_running_loop(), views)
     try:

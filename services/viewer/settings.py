@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import ClassVar
 
 from pydantic import Field
@@ -17,6 +18,11 @@ class Settings(ServiceSettings):
     model_config = SettingsConfigDict(env_prefix="VIEWER_", extra="forbid", frozen=True)
     service: ClassVar[str] = "viewer"
 
+    cell_file: Path | None = Field(
+        None,
+        description="cell file (CABLEROUTE_CELL_FILE) whose gripper is drawn; none: the "
+        "simulated cell's",
+    )
     host: str = Field(
         "127.0.0.1",
         description="address of the WebSocket server; it has no authentication, so keep it "

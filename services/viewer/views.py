@@ -24,7 +24,7 @@ import numpy.typing as npt
 
 from shared import tactile_layout as layout
 from shared.arrays import F64Array
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import Scene
 
 WORLD = "world"
@@ -56,9 +56,6 @@ REPULSIVE_LINE_M = 0.001
 CIRCLE_SEGMENTS = 48
 MIN_HEIGHT_M = 1e-3  # a cylinder standing on the board at z = 0 is drawn this tall
 TARGET_DIAMETER_M = 0.008
-DRAWN_FINGER_REACH_M = 0.05
-"""How far the drawn fingers reach above the pad centre (+z of {E}). GripperGeometry holds
-no finger length; the simulated cell's fingers reach as far."""
 
 
 @dataclass(frozen=True)
@@ -168,17 +165,18 @@ def target_entities(points: dict[str, F64Array | None]) -> tuple[Entity, ...]:
 
 
 def gripper_bodies(geometry: GripperGeometry, opening_m: float) -> tuple[tuple[str, Box], ...]:
-    """The pads and fingers as (name, box) in {E} for an opening between the pads (m).
+    """The pads, fingers and box blocks as (name, box) in {E} for an opening between the
+    pads (m).
 
     Pad k lies at y = ∓(opening/2 + t_pad/2) (pad 0 on −y), its finger behind it at
-    y = ∓(opening/2 + t_pad + t_finger/2), reaching from the pad's bottom edge to
-    DRAWN_FINGER_REACH_M above the TCP.
+    y = ∓(opening/2 + t_pad + t_finger/2), reaching from `finger_bottom_m` up to the palm;
+    then every block of the gripper that is a box (the cylinders: `gripper_cylinders`).
     """
     if opening_m < 0:
         raise ValueError(f"opening_m must be >= 0, got {opening_m}")
     g = geometry
-    bottom = -0.5 * g.pad_height_m
-    finger_height = DRAWN_FINGER_REACH_M - bottom
+    bottom = g.finger_bottom_m
+    finger_height = g.palm.bottom_m - bottom
     bodies: list[tuple[str, Box]] = []
     for k, side in enumerate(layout.pad_side_y()):
         pad_y = float(side) * (0.5 * opening_m + 0.5 * g.pad_thickness_m)
@@ -190,13 +188,37 @@ def gripper_bodies(geometry: GripperGeometry, opening_m: float) -> tuple[tuple[s
             FINGER_RGBA,
         )
         bodies += [(f"pad{k}", pad), (f"finger{k}", finger)]
+    for b in g.blocks:
+        if b.half_x_m is not None and b.half_y_m is not None:
+            size = (2.0 * b.half_x_m, 2.0 * b.half_y_m, b.top_m - b.bottom_m)
+            bodies.append(
+                (b.name, Box((0.0, 0.0, 0.5 * (b.bottom_m + b.top_m)), size, FINGER_RGBA))
+            )
     return tuple(bodies)
+
+
+def gripper_cylinders(geometry: GripperGeometry) -> tuple[tuple[str, Cylinder], ...]:
+    """The gripper's cylindrical blocks (a wrist, a flange) as (name, cylinder) in {E}."""
+    return tuple(
+        (
+            b.name,
+            Cylinder(
+                (0.0, 0.0, 0.5 * (b.bottom_m + b.top_m)),
+                2.0 * b.radius_m,
+                b.top_m - b.bottom_m,
+                FINGER_RGBA,
+            ),
+        )
+        for b in geometry.blocks
+        if b.radius_m is not None
+    )
 
 
 def gripper_entity(geometry: GripperGeometry, opening_m: float) -> Entity:
     """The gripper's bodies as one entity locked to the `tcp` frame."""
     boxes = tuple(box for _, box in gripper_bodies(geometry, opening_m))
-    return Entity("gripper", frame=TCP, boxes=boxes, frame_locked=True)
+    cylinders = tuple(c for _, c in gripper_cylinders(geometry))
+    return Entity("gripper", frame=TCP, boxes=boxes, cylinders=cylinders, frame_locked=True)
 
 
 def tactile_image(

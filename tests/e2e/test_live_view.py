@@ -12,6 +12,7 @@ import pytest
 from services.commands.live_view import view_url, with_view
 from services.commands.route import route_once
 from shared.bus import ZenohBus
+from shared.gripper import GripperGeometry
 from shared.launcher import Launcher, free_port
 from shared.scene import load_scene
 from shared.service_table import SERVICE_TABLE
@@ -83,7 +84,12 @@ async def test_a_foxglove_client_sees_the_scene_and_the_hose_during_a_route(
     first_clip = np.asarray(scene.clips[0].position_m)
     assert np.linalg.norm(points - first_clip, axis=1).min() < scene.clips[0].radius_m
     gripper = seen["/gripper"][-1].message["entities"][0]
-    assert (gripper["frameId"], len(gripper["cubes"])) == ("tcp", 4)
+    g = GripperGeometry()  # the simulated cell's: pads, fingers and every block above them
+    bodies = len(g.blocks) + 4
+    assert (gripper["frameId"], len(gripper["cubes"]) + len(gripper["cylinders"])) == (
+        "tcp",
+        bodies,
+    )
 
 
 async def _cancel(tasks: list[asyncio.Task[None]]) -> None:

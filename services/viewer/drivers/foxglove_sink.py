@@ -13,7 +13,7 @@ every one a well-known Foxglove schema:
 | /path/planned | SceneUpdate | PlanResult: the planned TCP path and the planner's steps |
 | /path/commanded | SceneUpdate | MotionRequest: the goal poses |
 | /path/executed | SceneUpdate | RobotState: the measured TCP path of the route |
-| /gripper | SceneUpdate | RobotState + the scene's gripper: pads and fingers in `tcp` |
+| /gripper | SceneUpdate | RobotState + the cell's gripper: pads, fingers, blocks in `tcp` |
 | /tf | FrameTransform | RobotState: `tcp` in `world` |
 | /tactile/image | RawImage | TactileFrame: both pads' loads, mono8 |
 | /routing/log | Log | RoutingEvent, RouteSummary |
@@ -30,6 +30,7 @@ from foxglove import channels as fc
 from foxglove import messages as fm
 
 from services.viewer import views as v
+from shared.gripper import GripperGeometry
 from shared.messages import (
     CableShape,
     Message,
@@ -42,7 +43,6 @@ from shared.messages import (
     SimTruth,
     TactileFrame,
 )
-from shared.params import GripperGeometry
 from shared.scene import Scene
 
 HOSE_DEFAULT_M = 0.008  # the hose's drawn thickness before a scene gives its diameter
@@ -77,7 +77,7 @@ CHANNELS: tuple[ChannelSpec, ...] = (
     ChannelSpec("/path/planned", "foxglove.SceneUpdate", "the planned TCP path and steps"),
     ChannelSpec("/path/commanded", "foxglove.SceneUpdate", "the goal poses sent to the robot"),
     ChannelSpec("/path/executed", "foxglove.SceneUpdate", "the measured TCP path"),
-    ChannelSpec("/gripper", "foxglove.SceneUpdate", "pads and fingers, locked to tcp"),
+    ChannelSpec("/gripper", "foxglove.SceneUpdate", "the gripper's bodies, locked to tcp"),
     ChannelSpec("/tf", "foxglove.FrameTransform", "the TCP frame tcp in world"),
     ChannelSpec("/tactile/image", "foxglove.RawImage", "both pads' taxel loads"),
     ChannelSpec("/routing/log", "foxglove.Log", "routing events and how the route ended"),
@@ -213,7 +213,9 @@ class FoxgloveViews:
         taxel_px: int = TAXEL_PX,
         executed_spacing_m: float = EXECUTED_SPACING_M,
         executed_period_ns: int = EXECUTED_PERIOD_NS,
+        gripper: GripperGeometry | None = None,
     ) -> None:
+        self.gripper = gripper if gripper is not None else GripperGeometry()
         self.channels: dict[str, Any] = {
             c.topic: _CHANNEL_TYPES[c.schema](c.topic, context=context) for c in CHANNELS
         }
@@ -300,7 +302,7 @@ class FoxgloveViews:
             entities = self._executed(changed)
             self._log("/path/executed", scene_update(entities, log_ns, replace=False), log_ns)
         if self.scene is not None:
-            self._gripper(self.scene.planner.gripper, state.gripper_opening_m, log_ns)
+            self._gripper(self.gripper, state.gripper_opening_m, log_ns)
 
     def _gripper(self, geometry: GripperGeometry, opening_m: float, log_ns: int) -> None:
         drawn = self.drawn_opening_m

@@ -18,6 +18,7 @@ from services.viewer.drivers.foxglove_sink import (
     FoxgloveViews,
 )
 from shared.abort_reasons import AbortReason
+from shared.gripper import GripperGeometry
 from shared.messages import (
     PlanResult,
     Pose,
@@ -96,7 +97,7 @@ def test_robot_state_moves_tcp_and_draws_the_gripper_once_a_scene_says_its_size(
     assert len(drawn) == 2
     gripper = drawn[1]
     assert (gripper["frameId"], gripper["frameLocked"]) == (v.TCP, True)
-    wanted = v.gripper_bodies(scene.planner.gripper, opening + 1.5 * GRIPPER_REDRAW_M)
+    wanted = v.gripper_bodies(GripperGeometry(), opening + 1.5 * GRIPPER_REDRAW_M)
     assert len(gripper["cubes"]) == len(wanted)
     for cube, (_, box) in zip(gripper["cubes"], wanted, strict=True):
         p = cube["pose"]["position"]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from services.viewer import views as v
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import parse_scene
 from shared.testing import two_clip_scene, two_clip_scene_data
 
@@ -85,10 +85,17 @@ def test_pads_face_each_other_an_opening_apart_with_their_fingers_behind() -> No
         assert finger.size_m[:2] == (g.finger_width_m, g.finger_thickness_m)
         bottom = finger.centre_m[2] - finger.size_m[2] / 2
         top = finger.centre_m[2] + finger.size_m[2] / 2
-        assert bottom == pytest.approx(-g.pad_height_m / 2, abs=1e-15)
-        assert top == pytest.approx(v.DRAWN_FINGER_REACH_M, abs=1e-15)
+        assert bottom == pytest.approx(g.finger_bottom_m, abs=1e-15)
+        assert top == pytest.approx(g.palm.bottom_m, abs=1e-15)
+    for block in g.blocks:  # the palm and the housing are boxes, the wrist a cylinder
+        drawn = bodies.get(block.name) or dict(v.gripper_cylinders(g))[block.name]
+        low = drawn.centre_m[2] - 0.5 * (
+            drawn.size_m[2] if isinstance(drawn, v.Box) else drawn.height_m
+        )
+        assert low == pytest.approx(block.bottom_m, abs=1e-15)
     entity = v.gripper_entity(g, 0.012)
-    assert (entity.frame, entity.frame_locked, len(entity.boxes)) == (v.TCP, True, 4)
+    boxes = len(g.blocks) - len(entity.cylinders)
+    assert (entity.frame, entity.frame_locked, len(entity.boxes)) == (v.TCP, True, 4 + boxes)
     with pytest.raises(ValueError, match="opening_m"):
         v.gripper_bodies(g, -0.001)
 
