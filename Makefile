@@ -35,9 +35,11 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 
-# systemd-analyze checks the generated units; openssl makes the TLS test certificates.
-SYSTEM_TOOLS := command -v systemd-analyze >/dev/null && command -v openssl >/dev/null || \
-	{ apt-get update -qq && apt-get install -y -qq --no-install-recommends systemd openssl; }
+# systemd-analyze checks the generated units; Mesa's EGL renders `recording video` offscreen
+# (MUJOCO_GL=egl: libEGL, its Mesa vendor library, libOpenGL, the software rasteriser).
+GL_PACKAGES := libegl1 libegl-mesa0 libopengl0 libgl1-mesa-dri
+SYSTEM_TOOLS := command -v systemd-analyze >/dev/null && dpkg -s $(GL_PACKAGES) >/dev/null 2>&1 || \
+	{ apt-get update -qq && apt-get install -y -qq --no-install-recommends systemd $(GL_PACKAGES); }
 
 test: lint
 	@$(SYSTEM_TOOLS)

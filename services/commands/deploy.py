@@ -5,7 +5,7 @@
 - `deploy credentials --out DIR`: fresh passwords, the router's dictionary and one env
   file per user (shared/zenoh_credentials.py);
 - `deploy certs --out DIR`: a cell CA, the router's and every user's TLS certificate
-  (shared/tls_certs.py, with the openssl command);
+  (shared/tls_certs.py, with the cryptography package);
 - `router --config FILE`: run the cell's Zenoh router (services/router).
 """
 
@@ -176,7 +176,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     cred.add_argument("--out", required=True, help="directory for the (0600) files")
     cred.set_defaults(func=_checked(_credentials))
 
-    certs = what.add_parser("certs", help="a cell CA and TLS certificates (openssl)")
+    certs = what.add_parser("certs", help="a cell CA and TLS certificates")
     certs.add_argument("--out", required=True, help="directory for the certificates and keys")
     certs.add_argument(
         "--host", action="append", help="router address or name (repeat; default 127.0.0.1)"

@@ -1,8 +1,9 @@
 """Mutual TLS on the cell's router, with certificates made by `cableroute deploy certs`.
 
-Needs the openssl command (the certificates are made with it; skipped where it is absent).
-Every client shows a certificate of the cell CA and its password; access control matches
-users by username or, with `cert_common_names`, by the certificate's common name.
+The cell's certificates come from `make_cell_certs` (the cryptography package); a client
+of another CA gets its certificate from trustme. Every client shows a certificate of the
+cell CA and its password; access control matches users by username or, with
+`cert_common_names`, by the certificate's common name.
 """
 
 from __future__ import annotations
@@ -11,13 +12,13 @@ import argparse
 import asyncio
 import contextlib
 import json
-import shutil
 from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pytest
+import trustme
 import zenoh
 
 from services.commands import deploy
@@ -42,7 +43,6 @@ from shared.zenoh_credentials import new_passwords, write_credentials
 pytestmark = [
     pytest.mark.integration,
     pytest.mark.timeout(90),
-    pytest.mark.skipif(shutil.which("openssl") is None, reason="no openssl command"),
 ]
 
 CELL = "tls"
@@ -83,7 +83,7 @@ class TlsCell:
 
 @pytest.fixture(scope="module")
 def certs(tmp_path_factory: pytest.TempPathFactory) -> CellCerts:
-    """The cell's certificates, made once for the module (openssl takes a while)."""
+    """The cell's certificates, made once for the module."""
     return make_cell_certs(tmp_path_factory.mktemp("certs"), CELL, users(), ["127.0.0.1"])
 
 
@@ -155,11 +155,11 @@ async def test_no_certificate_is_refused(cell: TlsCell) -> None:
 
 
 async def test_a_certificate_of_another_ca_is_refused(cell: TlsCell, tmp_path: Path) -> None:
-    other = await asyncio.to_thread(
-        make_cell_certs, tmp_path / "other", "other", [keys.ROUTING_SUPERVISOR], ["127.0.0.1"]
-    )
+    stranger = trustme.CA().issue_cert("stranger.example", common_name=keys.ROUTING_SUPERVISOR)
+    cert, key = tmp_path / "stranger.pem", tmp_path / "stranger.key"
+    stranger.cert_chain_pems[0].write_to_path(str(cert))
+    stranger.private_key_pem.write_to_path(str(key))
     # Trust the real CA for the router, but show a client certificate of the other CA.
-    cert, key = other.clients[keys.ROUTING_SUPERVISOR]
     path = tmp_path / "other-client.json5"
     path.write_text(
         render_client_tls_json5(keys.ROUTING_SUPERVISOR, cell.certs.ca, cert, key),
