@@ -45,3 +45,14 @@ def picture_file(path: str | Path) -> Path:
             f"{file}: cannot draw a .{suffix} picture; use one of {', '.join(sorted(formats))}"
         )
     return file
+
+
+VIDEO_SUFFIXES = (".mp4",)
+
+
+def video_file(path: str | Path) -> Path:
+    """`output_file`, for a video: an .mp4 file (H.264 in MP4, what `recording video` writes)."""
+    file = Path(path)
+    if file.suffix.lower() not in VIDEO_SUFFIXES:
+        raise ConfigError(f"{file}: a video file ends in {', '.join(VIDEO_SUFFIXES)}")
+    return output_file(file)

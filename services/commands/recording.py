@@ -1,4 +1,4 @@
-"""`cableroute recording info|recover|export|plot FILE` and `cableroute replay FILE`."""
+"""`cableroute recording info|recover|export|plot|video FILE` and `cableroute replay FILE`."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 from mcap.records import Attachment, Channel, Footer, Metadata, Schema
 from mcap.records import Message as McapMessage
 
-from services.commands import model_error
+from services.commands import model_error, recording_video
 from services.commands.cell import cell_name
 from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_DONE, fail
 from services.commands.outputs import output_file
@@ -216,7 +216,7 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Add `recording {info,recover,export,plot,model-error}` and `replay`."""
+    """Add `recording {info,recover,export,plot,model-error,video}` and `replay`."""
     rec = sub.add_parser("recording", help="look at, repair and convert MCAP recordings")
     rec_sub = rec.add_subparsers(dest="recording_command", required=True, metavar="ACTION")
 
@@ -244,6 +244,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     plot.set_defaults(func=_plot)
 
     model_error.register(rec_sub)
+    recording_video.register(rec_sub)
 
     rep = sub.add_parser("replay", help="publish a recording back onto Zenoh, or re-run a service")
     rep.add_argument("file")

@@ -8,7 +8,9 @@ simulated cell's truth agrees that every intermediate clip holds the hose (the s
 checks by touch that the cable is still beside a clip it has filled, which a clip that
 missed the cable does not fail). Exit status: 0 routed and holding, 1 not routed, 2 bad
 input (a scene, cell file or output path; a service refusing its settings), 3 the route could
-not run (the cell did not come up, no summary within --timeout-s).
+not run (the cell did not come up, no summary within --timeout-s). `--video OUT.mp4` renders
+the route from its recording once the cell is down (`recording_video`), never during it; a
+video that cannot be made gives its error's code when the route itself succeeded.
 
 Before anything starts, the scene is placed in the cell (a board-frame scene by its own
 board pose, else by the cell file's `board`) and refused, exit code 2 and one line naming
@@ -22,6 +24,7 @@ import argparse
 import asyncio
 import contextlib
 import json
+import os
 import tempfile
 import time
 from asyncio import FIRST_COMPLETED
@@ -40,7 +43,7 @@ from services.commands.exit_codes import (
     code_for,
     fail,
 )
-from services.commands.outputs import output_file, picture_file
+from services.commands.outputs import output_file, picture_file, video_file
 from shared import keys
 from shared.abort_reasons import AbortReason
 from shared.bus import Subscription, ZenohBus
@@ -285,6 +288,10 @@ def _run(args: argparse.Namespace) -> int:
         scene = with_overrides(load_scene(args.scenario, cell.board), args)
         json_file = None if args.json is None else output_file(args.json)
         picture = picture_file(args.plot or f"route-{scene.name}.png")
+        video = None if args.video is None else video_file(args.video)
+        recordings = Path(os.environ.get("RECORDER_OUTPUT_DIR", "recordings")).resolve()
+        before = set(recordings.glob("route_*.mcap"))
+        env["RECORDER_OUTPUT_DIR"] = str(recordings)  # where to find this route's recording
         if args.hardware_drivers is not None:
             # The gateways on their hardware drivers against sim_devices' fakes, all placed
             # by that one cell file (its RWS password comes from CABLEROUTE_RWS_PASSWORD).
@@ -335,7 +342,13 @@ def _run(args: argparse.Namespace) -> int:
     print(f"picture            {picture}")
     print(f"service logs       {log_dir}")
     routed = summary.outcome == "routed" and held == summary.clips_inserted
-    return EXIT_DONE if routed else EXIT_FAILED
+    code = EXIT_DONE if routed else EXIT_FAILED
+    if video is not None:
+        from services.commands.recording_video import video_of_route
+
+        made = video_of_route(sorted(set(recordings.glob("route_*.mcap")) - before), video)
+        code = made if code == EXIT_DONE else code
+    return code
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -346,6 +359,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--json", help="write the summary as JSON here")
     p.add_argument("--plot", help="picture file (default route-<scene>.png)")
     p.add_argument("--timeout-s", type=float, default=600.0)
+    p.add_argument("--video", metavar="OUT.mp4", help="render the route from its recording")
     p.add_argument(
         "--log-dir",
         help="every service's log goes here (default recordings/logs/route-<UTC time>)",

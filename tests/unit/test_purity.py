@@ -26,6 +26,7 @@ PURE_COMMANDS = {
     "services/commands/scene_draw.py",
     "services/commands/scene_generator.py",
     "services/commands/scene_shapes.py",
+    "services/commands/video_timing.py",
     "services/commands/workspace_check.py",
 }
 ALLOWED_ROOTS = {"numpy", "scipy", "__future__", "shared", "services"}
