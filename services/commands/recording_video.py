@@ -65,8 +65,7 @@ class Track:
 
 
 _WANTED: frozenset[str] = frozenset(
-    m.schema_name()
-    for m in (SimTruth, SimRobotState, RobotState, SceneAnnouncement, RouteSummary)
+    m.schema_name() for m in (SimTruth, SimRobotState, RobotState, SceneAnnouncement, RouteSummary)
 )
 
 

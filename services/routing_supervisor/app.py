@@ -40,7 +40,7 @@ from services.routing_supervisor.clipping import (
 )
 from services.routing_supervisor.closing import ClosingOutcome, ClosingParams, closing_step
 from services.routing_supervisor.lookahead import lookahead
-from services.routing_supervisor.machine import RoutingState, allowed
+from services.routing_supervisor.machine import RoutingState, allowed, phase_in
 from services.routing_supervisor.near_target import near_enough
 from services.routing_supervisor.pose import TcpPose
 from services.routing_supervisor.progress import travelled_along_cable_m
@@ -68,6 +68,7 @@ from shared.messages import (
     Message,
     MotionOutcome,
     MotionRequest,
+    PhaseStart,
     PlanRequest,
     PlanResult,
     Pose,
@@ -82,6 +83,7 @@ from shared.messages import (
     TactileFrame,
 )
 from shared.polyline import distance_to_polyline_m
+from shared.route_phases import RoutePhase, phase_starts
 from shared.runtime import ServiceContext, service_main
 from shared.scene import Scene
 
@@ -234,6 +236,8 @@ class Supervisor:
         self.command_id = 0
         self.trace_p: list[F64Array] = []
         self.trace_q: list[F64Array] = []
+        self.trace_phase: list[RoutePhase] = []
+        self.phase = RoutePhase.APPROACH
         self.tracing = False
 
     # ------------------------------------------------------------------ plumbing
@@ -259,6 +263,7 @@ class Supervisor:
             extra={"from": r.state.value, "to": state.value, "step": r.step, "detail": detail},
         )
         r.state = state
+        self.phase = phase_in(state, self.phase)
         self.publish_status()
 
     def publish_status(self, outcome: str | None = None, reason: str = "") -> None:
@@ -352,6 +357,7 @@ class Supervisor:
             if self.tracing:
                 self.trace_p.append(state.tcp.position_m)
                 self.trace_q.append(state.tcp.orientation_wxyz)
+                self.trace_phase.append(self.phase)
 
     async def watch_collisions(self) -> None:
         """Abort on any touch the skill does not expect."""
@@ -723,6 +729,8 @@ class Supervisor:
         self.pending_abort = None
         self.trace_p.clear()
         self.trace_q.clear()
+        self.trace_phase.clear()
+        self.phase = RoutePhase.APPROACH
         self.tracing = True
         self.ctx.bus.publish(
             self.keys["routing.scene"], SceneAnnouncement(scene=scene, route_id=start.route_id)
@@ -762,6 +770,9 @@ class Supervisor:
             motion_s=r.motion_s,
             executed_path_m=trace,
             planned_paths_m=tuple(r.planned),
+            phases=tuple(
+                PhaseStart(phase=p, start=i) for p, i in phase_starts(self.trace_phase[::5])
+            ),
         )
         self.ctx.bus.publish(self.keys["routing.summary"], summary)
         return summary

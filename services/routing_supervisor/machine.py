@@ -11,6 +11,7 @@ from __future__ import annotations
 import enum
 
 from shared.abort_reasons import AbortReason
+from shared.route_phases import RoutePhase
 
 
 class RoutingState(enum.StrEnum):
@@ -67,6 +68,26 @@ TRANSITIONS: dict[RoutingState, frozenset[RoutingState]] = {
 for _state in RoutingState:
     if _state not in FINAL and _state is not _S.IDLE:
         TRANSITIONS[_state] = TRANSITIONS[_state] | {_S.ABORTED, _S.HOLDING}
+
+
+PHASES: dict[RoutingState, RoutePhase] = {
+    _S.APPROACHING: RoutePhase.APPROACH,
+    _S.CLOSING: RoutePhase.APPROACH,
+    **{
+        s: RoutePhase.SLIDING
+        for s in (_S.SENSING, _S.ALIGNING, _S.ESTIMATING, _S.PLANNING, _S.MOVING, _S.FINAL_SLIDE)
+    },
+    _S.GRASPING: RoutePhase.CLIPPING,
+    _S.CLIPPING: RoutePhase.CLIPPING,
+    _S.REOPENING: RoutePhase.CLIPPING,
+}
+"""The phase of the executed path each moving state belongs to; the others (waiting,
+holding, the final states) keep the phase the route was in."""
+
+
+def phase_in(state: RoutingState, previous: RoutePhase) -> RoutePhase:
+    """The phase of the path once the loop is in `state`, having been in `previous`."""
+    return PHASES.get(state, previous)
 
 
 def allowed(current: RoutingState, target: RoutingState) -> bool:

@@ -14,6 +14,7 @@ from shared.messages.robot import (
     StopCommand,
 )
 from shared.messages.routing import (
+    PhaseStart,
     RouteStart,
     RouteSummary,
     RoutingEvent,
@@ -46,6 +47,7 @@ __all__ = [
     "MotionOutcome",
     "MotionRequest",
     "MotionStatus",
+    "PhaseStart",
     "PlanRequest",
     "PlanResult",
     "Pose",

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from shared.abort_reasons import AbortReason
 from shared.arrays import Points3
 from shared.messages.base import Message
+from shared.route_phases import RoutePhase
 from shared.scene import Scene
 
 
@@ -51,11 +52,20 @@ class RouteStart(Message):
     strategy: Literal["field", "local-only"] = "field"
 
 
+class PhaseStart(BaseModel):
+    """Where a phase of the executed path begins: the index of its first sample."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    phase: RoutePhase
+    start: int = Field(ge=0, description="index into executed_path_m")
+
+
 class RouteSummary(Message):
     """How a route ended, published once when it does."""
 
     route_id: str
-    SCHEMA_VERSION = 2
+    SCHEMA_VERSION = 3
 
     outcome: Literal["routed", "aborted"]
     cause: AbortReason | None = Field(None, description="why it was aborted (None: routed)")
@@ -68,3 +78,17 @@ class RouteSummary(Message):
     motion_s: float = Field(ge=0)
     executed_path_m: Points3
     planned_paths_m: tuple[Points3, ...] = ()
+    phases: tuple[PhaseStart, ...] = Field(
+        (), description="the executed path's phases in order; each lasts to the next's start"
+    )
+
+    @model_validator(mode="after")
+    def _phases_in_the_path(self) -> RouteSummary:
+        starts = [p.start for p in self.phases]
+        if starts and (starts[0] != 0 or starts != sorted(set(starts))):
+            raise ValueError(f"phases: starts must rise from 0, got {starts}")
+        if starts and starts[-1] >= len(self.executed_path_m):
+            raise ValueError(
+                f"phases: a start {starts[-1]} past the {len(self.executed_path_m)} path samples"
+            )
+        return self

@@ -17,6 +17,7 @@ PURE_SHARED = {
     "shared/curve.py",
     "shared/ordering.py",
     "shared/polyline.py",
+    "shared/route_phases.py",
     "shared/tactile_layout.py",
     "shared/errors.py",
 }
@@ -38,6 +39,7 @@ ALLOWED_SHARED = {
     "shared.ordering",
     "shared.polyline",
     "shared.params",
+    "shared.route_phases",
     "shared.tactile_layout",
     "shared.errors",
     "shared.scene",

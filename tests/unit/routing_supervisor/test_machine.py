@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import itertools
 
-from services.routing_supervisor.machine import FINAL, TRANSITIONS, RoutingState, allowed
+from services.routing_supervisor.machine import (
+    FINAL,
+    PHASES,
+    TRANSITIONS,
+    RoutingState,
+    allowed,
+    phase_in,
+)
+from shared.route_phases import RoutePhase
 
 S = RoutingState
 
@@ -53,3 +61,28 @@ def test_running_states_may_hold_or_abort_and_final_states_only_restart() -> Non
     assert not allowed(S.MOVING, S.GRASPING)  # grasping only after sensing the cable
     assert not allowed(S.FINAL_SLIDE, S.PLANNING)  # no field once the final slide began
     assert not allowed(S.IDLE, S.MOVING)
+
+
+def test_the_loop_marks_approach_sliding_and_clipping_and_holding_keeps_the_phase() -> None:
+    loop = [
+        (S.WAITING, RoutePhase.APPROACH),
+        (S.APPROACHING, RoutePhase.APPROACH),
+        (S.CLOSING, RoutePhase.APPROACH),
+        (S.SENSING, RoutePhase.SLIDING),
+        (S.PLANNING, RoutePhase.SLIDING),
+        (S.MOVING, RoutePhase.SLIDING),
+        (S.HOLDING, RoutePhase.SLIDING),
+        (S.FINAL_SLIDE, RoutePhase.SLIDING),
+        (S.GRASPING, RoutePhase.CLIPPING),
+        (S.HOLDING, RoutePhase.CLIPPING),
+        (S.CLIPPING, RoutePhase.CLIPPING),
+        (S.REOPENING, RoutePhase.CLIPPING),
+        (S.SENSING, RoutePhase.SLIDING),
+        (S.ABORTED, RoutePhase.SLIDING),
+    ]
+    phase = RoutePhase.APPROACH
+    for state, expected in loop:
+        phase = phase_in(state, phase)
+        assert phase is expected, state
+    moving = {s for s in RoutingState if s not in FINAL | {S.IDLE, S.WAITING, S.HOLDING}}
+    assert set(PHASES) == moving  # every state that moves the TCP has its phase
