@@ -245,7 +245,9 @@ def run(args: argparse.Namespace) -> int:
     if plot_file is not None:
         from services.commands.plan_plot import plot_plan
 
-        plot_plan(result, plot_file, title=f"{scene.name}: Δχ = {args.lookahead_m * 100:.1f} cm")
+        cable = None if curve is None else curve.sample(200)
+        title = f"{scene.name}: Δχ = {args.lookahead_m * 100:.1f} cm"
+        plot_plan(result, plot_file, title=title, cable_m=cable)
     sys.stdout.write(
         f"{result.outcome}: {result.n_steps} steps, {len(result.goal_positions_m)} goal poses, "
         f"O_T {np.round(result.target_m, 4).tolist()}, plan {plan_ms:.2f} ms\n"
