@@ -132,7 +132,7 @@ class PosedCell:
     def __init__(self, scene: Scene, n_vertices: int) -> None:
         import mujoco
 
-        from services.sim_cell.mjcf import scene_model
+        from services.sim_cell.mjcf.cell import scene_model
 
         cell = scene_model(scene, scene.planner.gripper, n_edges=n_vertices - 1)
         self.model = mujoco.MjModel.from_xml_string(cell.xml)

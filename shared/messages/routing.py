@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -62,11 +62,12 @@ class PhaseStart(BaseModel):
 
 
 class RouteSummary(Message):
-    """How a route ended, published once when it does."""
+    """How a route ended, published once when it does: `cause` for decisions, `reason`
+    (which starts with its value) for people."""
+
+    SCHEMA_VERSION: ClassVar[int] = 3
 
     route_id: str
-    SCHEMA_VERSION = 3
-
     outcome: Literal["routed", "aborted"]
     cause: AbortReason | None = Field(None, description="why it was aborted (None: routed)")
     reason: str
@@ -81,6 +82,12 @@ class RouteSummary(Message):
     phases: tuple[PhaseStart, ...] = Field(
         (), description="the executed path's phases in order; each lasts to the next's start"
     )
+
+    @model_validator(mode="after")
+    def _reason_fits(self) -> RouteSummary:
+        if (self.outcome == "aborted") != (self.cause is not None):
+            raise ValueError("cause: required for an aborted route, and only then")
+        return self
 
     @model_validator(mode="after")
     def _phases_in_the_path(self) -> RouteSummary:

@@ -60,7 +60,8 @@ DETECTION_S = {
     keys.TACTILE_GATEWAY: 0.05,
     keys.SHAPE_ESTIMATOR: 0.05,
     keys.FIELD_PLANNER: 0.05,
-    keys.ROUTING_SUPERVISOR: 0.1 + 0.02,  # deadman + one heartbeat period
+    # the deadman counts from the newest heartbeat, which came before the kill
+    keys.ROUTING_SUPERVISOR: 0.1,
     keys.ROBOT_GATEWAY: 0.25,
     keys.SIM_CELL: 0.0,
 }
@@ -82,7 +83,6 @@ RESUMING = (
     keys.FIELD_PLANNER,
     keys.ROBOT_GATEWAY,
 )
-ROUTE_ENDINGS = tuple(r.value for r in WORLD_REASONS)
 
 
 @dataclass
@@ -298,7 +298,7 @@ async def test_sigkill_mid_route(victim: str, tmp_path: Path) -> None:
         assert "holding" in probe.states_after  # it held ...
         assert probe.back_ns is not None  # ... until the launcher had the victim back ...
         if summary.outcome == "aborted":  # ... and went on: no stale or missing abort
-            assert summary.reason.startswith(ROUTE_ENDINGS), summary.reason
+            assert summary.cause in WORLD_REASONS, summary.reason
         else:
             assert summary.clips_inserted == (2,)
     elif victim == keys.ROUTING_SUPERVISOR:

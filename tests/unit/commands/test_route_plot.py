@@ -19,6 +19,7 @@ from services.commands.route_plot import (
     route_figure,
     routes_figure,
 )
+from shared.abort_reasons import AbortReason
 from shared.messages import PhaseStart, RouteSummary, SimTruth
 from shared.route_phases import RoutePhase
 from shared.scene import Scene, parse_scene
@@ -56,7 +57,8 @@ def _summary(scene: Scene, outcome: str = "routed") -> RouteSummary:
     return RouteSummary(
         route_id="r",
         outcome=outcome,
-        reason="" if outcome == "routed" else "planner stuck",
+        cause=None if outcome == "routed" else AbortReason.PLANNER_STUCK,
+        reason="" if outcome == "routed" else "planner stuck: no_progress",
         clips_inserted=(2,),
         collisions=0,
         max_bending_strain=0.01,

@@ -17,14 +17,22 @@ PURE = (
     "progress",
     "clipping",
     "near_target",
+    "machine",
+    "retention",
+    "waypoints",
+    "route",
 )
 PACKAGE = Path(__file__).resolve().parents[3] / "services" / "routing_supervisor"
 ALLOWED_SHARED = {
+    "shared.abort_reasons",
     "shared.arrays",
+    "shared.curve",
     "shared.params",
+    "shared.route_phases",  # pure: the phases of a route's executed path
     "shared.scene",
     "shared.tactile_layout",
     "shared.errors",
+    "shared.messages.codes",  # enums only, standard library
 }
 FORBIDDEN_STDLIB = {"time", "logging", "asyncio", "random"}
 

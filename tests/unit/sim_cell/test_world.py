@@ -11,17 +11,12 @@ import math
 import numpy as np
 import pytest
 
-from services.sim_cell.world import (
-    TAXEL_SIGMA_M,
-    CableCaptured,
-    CableLeftClip,
-    Collision,
-    SimWorld,
-    cell_integrals,
-    quat_to_zyx,
-    zyx_to_quat,
-)
+from services.sim_cell.events import CableCaptured, CableLeftClip, Collision
+from services.sim_cell.taxels import TAXEL_SIGMA_M, cell_integrals
+from services.sim_cell.world import SimWorld
+from shared import rotations
 from shared import tactile_layout as tl
+from shared.messages import GripperPart, SolidKind
 from shared.params import GripperGeometry
 from shared.scene import load_scene
 
@@ -35,16 +30,13 @@ from .cells import (
 )
 
 GRIPPER = GripperGeometry()
+CLIP_1 = (SolidKind.CLIP, 1)  # the scene's second clip
+OBSTACLE_0 = (SolidKind.OBSTACLE, 0)
 
 
 def _centroid_z(image: np.ndarray) -> float:
     """Force-weighted z (m, in {E}) of a (5, 4) pad image."""
     return float(np.sum(image * tl.taxel_z_m()[None, :]) / np.sum(image))
-
-
-def test_zyx_round_trip() -> None:
-    angles = np.array([0.7, -0.3, 0.2])
-    assert quat_to_zyx(zyx_to_quat(angles)) == pytest.approx(angles, abs=1e-12)
 
 
 def test_taxel_cell_shares_sum_to_one_far_from_the_edges() -> None:
@@ -86,7 +78,8 @@ def test_gripper_slides_20cm_along_the_hose_without_it_passing_through_a_pad() -
             np.abs(hose[:, 2]) < 0.5 * GRIPPER.pad_height_m
         )
         assert np.any(between), "no hose vertex between the pads"
-        half = world.data.qpos[world._finger_qadr]
+        assert world.fingers is not None
+        half = world.fingers.positions_m()
         y = hose[between, 1]
         worst_gap = min(worst_gap, float(np.min(np.minimum(y + half[0], half[1] - y))))
     end, _ = world.tcp_pose()
@@ -182,13 +175,13 @@ def test_touching_an_obstacle_is_a_collision_and_passing_clear_is_not() -> None:
     world.move_linear([0.3, 0.2, 0.135], IDENTITY, 0.05)
     run_until_done(world)
     world.step(50)
-    assert any(c.fixture == "obstacle 1" for c in world.collisions())
+    assert any((c.solid, c.solid_index) == OBSTACLE_0 for c in world.collisions())
     world.move_linear([0.3, 0.2, 0.2], IDENTITY, 0.15)
     run_until_done(world)
     world.step(50)
     hits = [e for e in world.events() if isinstance(e, Collision)]
     assert hits, "touching the obstacle raised no collision event"
-    assert {h.fixture for h in hits} == {"obstacle 1"}
+    assert {(h.solid, h.solid_index) for h in hits} == {OBSTACLE_0}
     top = max(hits, key=lambda h: h.force_n)
     assert top.depth_m > 0.0
     assert top.force_n > 0.1
@@ -282,7 +275,7 @@ def test_pulling_harder_than_the_retention_force_takes_the_hose_out() -> None:
 def test_tcp_follows_a_linear_move_at_the_speed_limit_and_reaches_the_pose() -> None:
     world = SimWorld(straight_scene(), GRIPPER, rng=None, tcp_start_m=(0.3, 0.2, 0.3), settle_s=0)
     start, _ = world.tcp_pose()
-    goal_q = zyx_to_quat(np.array([0.4, 0.1, 0.0]))
+    goal_q = rotations.from_zyx(np.array([0.4, 0.1, 0.0]))
     goal = start + np.array([0.15, 0.0, 0.0])
     world.move_linear(goal, goal_q, 0.15)  # 1.0 s by distance, 0.41 s by angle
     world.step(500)
@@ -346,10 +339,15 @@ def test_coming_down_on_a_clip_is_a_collision_with_that_clip() -> None:
     world.step(50)
     touching = world.collisions()
     assert touching
-    assert {c.fixture for c in touching} == {"clip 2"}
+    assert {(c.solid, c.solid_index) for c in touching} == {CLIP_1}
     world.move_linear(clip + np.array([0.0, 0.0, 0.05]), IDENTITY, 0.05)
     run_until_done(world)
     hits = [e for e in world.events() if isinstance(e, Collision)]
     assert hits
-    assert {h.fixture for h in hits} == {"clip 2"}
-    assert all(h.gripper_part.startswith(("finger", "pad")) for h in hits)
+    assert {(h.solid, h.solid_index) for h in hits} == {CLIP_1}
+    assert {h.gripper_part for h in hits} <= {
+        GripperPart.FINGER0,
+        GripperPart.FINGER1,
+        GripperPart.PAD0,
+        GripperPart.PAD1,
+    }
