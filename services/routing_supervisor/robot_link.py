@@ -26,11 +26,13 @@ from shared.messages import (
     MotionOutcome,
     MotionRequest,
     OutcomeCause,
+    PhaseStart,
     RobotState,
     RouteSummary,
     StopCommand,
 )
 from shared.polyline import distance_to_polyline_m
+from shared.route_phases import RoutePhase, phase_starts
 from shared.runtime import ServiceContext
 
 log = logging.getLogger("cableroute.routing_supervisor")
@@ -80,6 +82,7 @@ class RobotLink:
         self.command_id = 0
         self.trace_p: list[F64Array] = []
         self.trace_q: list[F64Array] = []
+        self.trace_phase: list[RoutePhase] = []  # the route's phase at each traced state
         self.tracing = False
         self.grip: tuple[float, float] | None = None  # the last gripper command (m, N)
         self.motion_s = 0.0  # time spent in motions this route
@@ -90,6 +93,7 @@ class RobotLink:
         self.pending_abort = None
         self.trace_p.clear()
         self.trace_q.clear()
+        self.trace_phase.clear()
         self.tracing = True
         self.grip = None
         self.motion_s = 0.0
@@ -104,6 +108,11 @@ class RobotLink:
             return np.zeros((0, 3))
         return np.array(self.trace_p[::_TRACE_EVERY])
 
+    def executed_phases(self) -> tuple[PhaseStart, ...]:
+        """The phases of `executed_path_m`, each with the index of its first sample."""
+        thinned = self.trace_phase[::_TRACE_EVERY]
+        return tuple(PhaseStart(phase=p, start=i) for p, i in phase_starts(thinned))
+
     async def trace(self) -> None:
         """Record the executed TCP path while a route runs."""
         while True:
@@ -111,6 +120,7 @@ class RobotLink:
             if self.tracing:
                 self.trace_p.append(state.tcp.position_m)
                 self.trace_q.append(state.tcp.orientation_wxyz)
+                self.trace_phase.append(self.inputs.machine.phase)
 
     # ------------------------------------------------------------------ aborts
     def take_pending_abort(self) -> Abort | None:

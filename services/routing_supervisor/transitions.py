@@ -1,14 +1,16 @@
 """The state machine's shell: the current `RoutingState`, changed only by the transitions
-`machine.py` allows, each published as a `RoutingEvent`, and the `RoutingStatus`."""
+`machine.py` allows, each published as a `RoutingEvent`, and the `RoutingStatus`; and the
+phase of the executed path the route is in (`machine.phase_in`)."""
 
 from __future__ import annotations
 
 import logging
 
-from services.routing_supervisor.machine import RoutingState, allowed
+from services.routing_supervisor.machine import RoutingState, allowed, phase_in
 from services.routing_supervisor.route import Route
 from shared import keys
 from shared.messages import RoutingEvent, RoutingStatus
+from shared.route_phases import RoutePhase
 from shared.runtime import ServiceContext
 
 log = logging.getLogger("cableroute.routing_supervisor")
@@ -23,6 +25,7 @@ class Transitions:
         self.ctx = ctx
         self.state = S.IDLE
         self.route: Route | None = None
+        self.phase = RoutePhase.APPROACH
         self._event_key = keys.topic("routing.event").key(cell)
         self._status_key = keys.topic("routing.status").key(cell)
 
@@ -30,6 +33,7 @@ class Transitions:
         """A new route starts, idle."""
         self.route = route
         self.state = S.IDLE
+        self.phase = RoutePhase.APPROACH
 
     @property
     def running(self) -> bool:
@@ -58,6 +62,7 @@ class Transitions:
             extra={"from": self.state.value, "to": state.value, "step": r.step, "detail": detail},
         )
         self.state = state
+        self.phase = phase_in(state, self.phase)
         self.publish_status()
 
     def hold(self, why: str) -> RoutingState:

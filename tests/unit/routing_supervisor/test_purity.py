@@ -30,6 +30,7 @@ ALLOWED_SHARED = {
     "shared.footprint",
     "shared.gripper",
     "shared.params",
+    "shared.route_phases",  # pure: the phases of a route's executed path
     "shared.scene",
     "shared.tactile_layout",
     "shared.errors",
