@@ -16,6 +16,8 @@ SUPERVISOR_SHELL = {
     f"services/routing_supervisor/{name}.py"
     for name in ("inputs", "procedure", "requests", "robot_link", "skill", "transitions")
 }
+# The robot gateway's shell: its decisions and its publications.
+GATEWAY_SHELL = {f"services/robot_gateway/{name}.py" for name in ("gateway", "reports")}
 IMPURE_PACKAGES = {"commands", "sim_cell", "drivers"}
 PURE_SHARED = {
     "shared/abort_reasons.py",
@@ -63,7 +65,7 @@ def _pure_modules() -> list[Path]:
         rel = path.relative_to(REPO / "services").parts
         if len(rel) < 2 or path.name in SHELLS or set(rel[:-1]) & IMPURE_PACKAGES:
             continue
-        if path.relative_to(REPO).as_posix() in SUPERVISOR_SHELL:
+        if path.relative_to(REPO).as_posix() in SUPERVISOR_SHELL | GATEWAY_SHELL:
             continue
         modules.append(path)
     return modules

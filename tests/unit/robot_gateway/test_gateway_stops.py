@@ -10,8 +10,8 @@ from typing import Any, cast
 import numpy as np
 import pytest
 
-from services.robot_gateway.app import Gateway
 from services.robot_gateway.drivers.base import PathCommand, RobotDriver, RobotSample
+from services.robot_gateway.gateway import Gateway
 from services.robot_gateway.settings import Settings
 from shared.bus import BusCounters, RateLimitedLog, Subscription, ZenohBus
 from shared.clock import Clock, SystemClock
