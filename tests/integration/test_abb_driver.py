@@ -286,14 +286,14 @@ async def test_open_reports_the_event_when_rapid_does_not_run() -> None:
     with FakeOmniCore(("127.0.0.1", port)) as fake:
         c = _make(port, fake)
         # Motors go off between the state check and the start: the start is "accepted".
-        orig = fake._route
+        orig = fake.controller.route
 
         def motors_off_at_start(method: str, path: str, form: dict[str, str]):  # type: ignore[no-untyped-def]
             if path == "/rw/rapid/execution/start":
                 fake.state.ctrl_state = "motoroff"
             return orig(method, path, form)
 
-        fake._route = motors_off_at_start  # type: ignore[method-assign]
+        fake.controller.route = motors_off_at_start  # type: ignore[method-assign]
         with pytest.raises(DriverError, match=r"RAPID did not start: controller error 20055"):
             await c.driver.open()
         await c.driver.rws.close()
