@@ -29,6 +29,7 @@ from pydantic import ValidationError
 
 from shared import keys
 from shared.bus import Server, ZenohBus
+from shared.bus_protocol import Bus
 from shared.clock import Clock, SystemClock
 from shared.errors import BusError, ConfigError
 from shared.logs import setup_logging
@@ -53,7 +54,7 @@ class ServiceContext:
 
     name: str
     settings: ServiceSettings
-    bus: ZenohBus
+    bus: Bus
     clock: Clock
     started_monotonic: float
     state: str = "starting"

@@ -16,7 +16,8 @@ import time
 
 from services.robot_gateway.drivers.base import Contact, PathCommand, RobotSample
 from shared import keys
-from shared.bus import Subscription, ZenohBus
+from shared.bus import Subscription
+from shared.bus_protocol import Bus
 from shared.errors import BusError, DriverError
 from shared.messages import SimCommand, SimRobotState
 from shared.ordering import NewerOnly
@@ -29,7 +30,7 @@ class SimRobotDriver:
 
     def __init__(
         self,
-        bus: ZenohBus,
+        bus: Bus,
         cell: str,
         *,
         connect_timeout_s: float = 15.0,

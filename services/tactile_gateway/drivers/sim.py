@@ -16,7 +16,8 @@ import numpy as np
 from services.tactile_gateway.calibration import Calibration
 from services.tactile_gateway.drivers.base import RawFrame
 from shared import keys
-from shared.bus import Subscription, ZenohBus
+from shared.bus import Subscription
+from shared.bus_protocol import Bus
 from shared.errors import DriverError
 from shared.messages import SimPadForces
 from shared.ordering import NewerOnly
@@ -27,7 +28,7 @@ class SimTactileDriver:
 
     def __init__(
         self,
-        bus: ZenohBus,
+        bus: Bus,
         cell: str,
         calibration: Calibration,
         rng: np.random.Generator,
