@@ -131,23 +131,6 @@ class Subscription(Generic[M]):
         self.last_received_monotonic = raw.received_monotonic
         self._event.set()
 
-    def inject(self, msg: M, received_monotonic: float) -> None:
-        """Deliver an already-decoded message (in-memory buses and tests)."""
-        self.received += 1
-        self._counters.received += 1
-        if not self.latest_only and len(self._queue) == self._queue.maxlen:
-            self.overflows += 1
-            self._counters.overflows += 1
-        self._queue.append((msg, received_monotonic))
-        self.last = msg
-        self.last_received_monotonic = received_monotonic
-        self._event.set()
-
-    def inject_bad(self) -> None:
-        """Count a payload that failed to decode (in-memory buses and tests)."""
-        self.decode_errors += 1
-        self._counters.decode_errors += 1
-
     async def recv(self) -> M:
         """The next message (for LATEST: the newest one not yet taken)."""
         while not self._queue:

@@ -38,19 +38,21 @@ class FakeClock:
         await woken
 
     def advance(self, dt_s: float) -> None:
-        """Move on by `dt_s` and wake, in deadline order, every sleeper now due (they run at
-        the loop's next turns: `await settled()` lets them)."""
+        """Move on by `dt_s` (see `advance_to`)."""
         if dt_s < 0:
             raise ValueError(f"a monotonic clock cannot go back, got dt_s={dt_s}")
-        self._now_s += dt_s
+        self.advance_to(self._now_s + dt_s)
+
+    def advance_to(self, now_s: float) -> None:
+        """Move to monotonic `now_s` exactly and wake, in deadline order, every sleeper now
+        due (they run at the loop's next turns: `await settled()` lets them)."""
+        if now_s < self._now_s:
+            raise ValueError(f"a monotonic clock cannot go back, from {self._now_s} to {now_s}")
+        self._now_s = now_s
         while self._sleepers and self._sleepers[0][0] <= self._now_s:
             _, _, woken = heapq.heappop(self._sleepers)
             if not woken.done():  # a cancelled sleeper's future is done already
                 woken.set_result(None)
-
-    def advance_to(self, now_s: float) -> None:
-        """Move to monotonic `now_s` (not before the present)."""
-        self.advance(now_s - self._now_s)
 
 
 async def settled() -> None:

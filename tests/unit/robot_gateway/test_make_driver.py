@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, cast
 
 import pytest
 import yaml
@@ -17,29 +16,30 @@ from services.tactile_gateway.drivers.sim import SimTactileDriver
 from services.tactile_gateway.settings import Settings as TactileSettings
 from shared.errors import ConfigError
 from shared.runtime import ServiceContext
+from shared.testing.fake_clock import FakeClock
+from shared.testing.memory_bus import InMemoryBus
 
 CELLS = Path(__file__).resolve().parents[3] / "deploy" / "cells"
 
 
-class _Ctx:
-    bus: Any = None
-
-
-CTX = cast(ServiceContext, _Ctx())
+def _ctx() -> ServiceContext:
+    """A context whose bus the sim drivers are built on (nothing is sent)."""
+    clock = FakeClock()
+    return ServiceContext("robot_gateway", RobotSettings(), InMemoryBus(clock), clock, 0.0)
 
 
 @pytest.mark.usefixtures("clean_env")
 def test_without_a_cell_file_the_gateways_drive_the_simulated_cell() -> None:
-    driver, settings = robot_driver(CTX, RobotSettings())
+    driver, settings = robot_driver(_ctx(), RobotSettings())
     assert isinstance(driver, SimRobotDriver)
     assert settings.workspace_min_m == RobotSettings().workspace_min_m
-    pads, _ = tactile_driver(CTX, TactileSettings())
+    pads, _ = tactile_driver(_ctx(), TactileSettings())
     assert isinstance(pads, SimTactileDriver)
 
 
 @pytest.mark.usefixtures("clean_env")
 def test_the_sim_cell_file_sets_the_workspace() -> None:
-    driver, settings = robot_driver(CTX, RobotSettings(cell_file=CELLS / "sim.yaml"))
+    driver, settings = robot_driver(_ctx(), RobotSettings(cell_file=CELLS / "sim.yaml"))
     assert isinstance(driver, SimRobotDriver)
     assert settings.workspace_min_m == (0.25, -0.35, 0.02)
     assert settings.workspace_max_m == (0.75, 0.35, 0.45)
@@ -55,9 +55,9 @@ def test_the_gofa_cell_file_picks_the_abb_driver(
     path = tmp_path / "cell.yaml"
     path.write_text(yaml.safe_dump(cell))
     monkeypatch.setenv("CABLEROUTE_RWS_PASSWORD", "not-a-real-password")
-    driver, settings = robot_driver(CTX, RobotSettings(cell_file=path))
+    driver, settings = robot_driver(_ctx(), RobotSettings(cell_file=path))
     assert isinstance(driver, AbbDriver)
     assert settings.workspace_max_m == tuple(cell["workspace"]["max_m"])
     # The pads cannot run uncalibrated: the gateway says what is missing.
     with pytest.raises(ConfigError, match="calibration_file"):
-        tactile_driver(CTX, TactileSettings(cell_file=path))
+        tactile_driver(_ctx(), TactileSettings(cell_file=path))

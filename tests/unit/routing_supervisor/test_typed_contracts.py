@@ -6,8 +6,6 @@ is expected only on the clip being filled."""
 from __future__ import annotations
 
 import asyncio
-import logging
-from collections.abc import Callable
 from typing import Any, cast
 
 import numpy as np
@@ -18,9 +16,8 @@ from services.routing_supervisor.machine import RoutingState
 from services.routing_supervisor.pose import TcpPose
 from services.routing_supervisor.route import Abort, Route
 from services.routing_supervisor.settings import Settings
+from shared import keys
 from shared.abort_reasons import AbortReason
-from shared.bus import BusCounters, Presence, RateLimitedLog, Subscription, ZenohBus
-from shared.clock import SystemClock
 from shared.errors import RequestError
 from shared.messages import (
     CableShape,
@@ -40,65 +37,35 @@ from shared.messages import (
 )
 from shared.runtime import ServiceContext
 from shared.testing import example_messages, two_clip_scene
+from shared.testing.fake_clock import FakeClock
+from shared.testing.memory_bus import InMemoryBus
 
 RNG_SEED = 7
+CELL = "t"
+STATE_KEY = keys.topic("robot.state").key(CELL)
+OUTCOME_KEY = keys.topic("robot.outcome").key(CELL)
 
 
-class _Bus:
-    """Hands out subscriptions the test feeds; answers requests from a script."""
-
-    def __init__(self) -> None:
-        self.sent: list[Message] = []
-        self.requests: list[Message] = []
-        self.replies: list[Message | Exception] = []
-        self.on_publish: Callable[[Message], None] = lambda message: None
-
-    def subscribe(
-        self, key: str, model: type[Any], *, latest_only: bool, depth: int = 64
-    ) -> Subscription[Any]:
-        log = RateLimitedLog(logging.getLogger(__name__))
-        return Subscription(key, model, latest_only, depth, BusCounters(), log)
-
-    def watch_alive(self, key_expr: str) -> Presence:
-        del key_expr
-        return Presence()
-
-    def publish(self, key: str, message: Message, *, reliable: bool = True) -> Message:
-        del key, reliable
-        self.sent.append(message)
-        self.on_publish(message)
-        return message
-
-    async def request(
-        self, key: str, request: Message, reply_model: type[Any], *, timeout_s: float = 5.0
-    ) -> Any:
-        del key, reply_model, timeout_s
-        self.requests.append(request)
-        reply = self.replies.pop(0)
-        if isinstance(reply, Exception):
-            raise reply
-        return reply
-
-
-def _supervisor() -> tuple[Supervisor, _Bus]:
-    bus, clock = _Bus(), SystemClock()
-    settings = Settings(cell="t", require_recorder=False)
-    ctx = ServiceContext(
-        "routing_supervisor", settings, cast(ZenohBus, bus), clock, clock.monotonic()
-    )
-    return Supervisor(ctx, settings), bus
+def _supervisor() -> tuple[Supervisor, InMemoryBus]:
+    """The supervisor on an in-memory bus; the bus returned is the other services' session."""
+    clock = FakeClock()
+    bus = InMemoryBus(clock)
+    settings = Settings(cell=CELL, require_recorder=False)
+    ctx = ServiceContext("routing_supervisor", settings, bus, clock, clock.monotonic())
+    return Supervisor(ctx, settings), bus.peer()
 
 
 def _example(model: type[Any]) -> Any:
     return next(m for m in example_messages(np.random.default_rng(RNG_SEED)) if type(m) is model)
 
 
-def _everything_fresh(sup: Supervisor) -> None:
+async def _everything_fresh(sup: Supervisor, cell: InMemoryBus) -> None:
     """Fresh robot state and tactile frames, every service present (the guard lets go)."""
-    inputs = sup.inputs
-    inputs.robot.inject(_example(RobotState), inputs.now())
-    inputs.tactile.inject(_example(TactileFrame), inputs.now())
-    inputs.presence.alive |= inputs.needed_services()
+    cell.publish(STATE_KEY, _example(RobotState))
+    cell.publish(keys.topic("tactile.frame").key(CELL), _example(TactileFrame))
+    for token in sup.inputs.needed_services():
+        cell.declare_alive(token)
+    await cell.settled()
 
 
 def _motion(motion_id: int) -> MotionRequest:
@@ -108,8 +75,8 @@ def _motion(motion_id: int) -> MotionRequest:
 async def _end_of_motion(
     status: CommandStatus, cause: OutcomeCause, stopped_by: str | None = None
 ) -> Abort:
-    sup, _ = _supervisor()
-    _everything_fresh(sup)
+    sup, cell = _supervisor()
+    await _everything_fresh(sup, cell)
     outcome = MotionOutcome(
         command_id=7,
         kind="motion",
@@ -118,7 +85,8 @@ async def _end_of_motion(
         stopped_by=stopped_by,
         reason="for people only: stale deadman stop from operator",
     )
-    sup.link.outcomes.inject(outcome, sup.inputs.now())
+    cell.publish(OUTCOME_KEY, outcome)
+    await cell.settled()
     with pytest.raises(Abort) as raised:
         await sup.link.command("motion", _motion(7), timeout_s=5.0)
     return raised.value
@@ -180,39 +148,48 @@ async def _move_ended_first_by(cause: OutcomeCause) -> tuple[list[int], Abort | 
     """A move whose first motion ends for `cause` and any later one completes: the motions
     sent, and the abort if the move failed. The robot state after the stop comes while the
     route holds for it."""
-    sup, bus = _supervisor()
-    _everything_fresh(sup)
-    inputs, link = sup.inputs, sup.link
+    sup, cell = _supervisor()
+    await _everything_fresh(sup, cell)
     state = cast(RobotState, _example(RobotState))
     goal = TcpPose(state.tcp.position_m + np.array([0.01, 0.0, 0.0]), state.tcp.orientation_wxyz)
 
     scene = two_clip_scene()
     sup.machine.begin(Route("r", "field", scene, clipped=[0, len(scene.clips) - 1]))
     sup.machine.goto(RoutingState.WAITING)
+    motions = cell.subscribe(
+        keys.topic("robot.cmd.motion").key(CELL), MotionRequest, latest_only=False
+    )
+    events = cell.subscribe(keys.topic("routing.event").key(CELL), RoutingEvent, latest_only=False)
+    sent: list[int] = []
 
-    def answer(message: Message) -> None:
-        loop = asyncio.get_running_loop()
-        if isinstance(message, RoutingEvent) and message.to_state == RoutingState.HOLDING:
-            loop.call_soon(inputs.robot.inject, state, inputs.now())  # measured after the stop
-        if not isinstance(message, MotionRequest):
-            return
-        first = message.motion_id == 1
-        status = CommandStatus.STOPPED if first else CommandStatus.COMPLETED
-        ended = MotionOutcome(
-            command_id=message.motion_id,
-            kind="motion",
-            status=status,
-            cause=cause if first else OutcomeCause.COMPLETED,
-        )
-        loop.call_soon(link.outcomes.inject, ended, inputs.now())
+    async def robot() -> None:
+        async for message in motions:
+            sent.append(message.motion_id)
+            first = message.motion_id == 1
+            ended = MotionOutcome(
+                command_id=message.motion_id,
+                kind="motion",
+                status=CommandStatus.STOPPED if first else CommandStatus.COMPLETED,
+                cause=cause if first else OutcomeCause.COMPLETED,
+            )
+            cell.publish(OUTCOME_KEY, ended)
 
-    bus.on_publish = answer
+    async def measure_when_held() -> None:
+        async for event in events:
+            if event.to_state == RoutingState.HOLDING:
+                cell.publish(STATE_KEY, state)  # measured after the stop
+
     abort = None
-    try:
-        await link.move([goal], 0.05, "test")
-    except Abort as raised:
-        abort = raised
-    return [m.motion_id for m in bus.sent if isinstance(m, MotionRequest)], abort
+    async with asyncio.TaskGroup() as tg:
+        gateway = [tg.create_task(robot()), tg.create_task(measure_when_held())]
+        try:
+            await sup.link.move([goal], 0.05, "test")
+        except Abort as raised:
+            abort = raised
+        await cell.settled()
+        for task in gateway:
+            task.cancel()
+    return sent, abort
 
 
 async def test_a_move_held_by_the_deadman_resumes_on_fresh_data() -> None:
@@ -228,30 +205,43 @@ async def test_a_move_stopped_off_its_path_ends_the_route() -> None:
     assert sent == [1]
 
 
-async def _estimate_with(first_error: RequestError) -> tuple[_Bus, Abort | None]:
-    sup, bus = _supervisor()
-    bus.replies = [first_error, _example(CableShape)]
+async def _estimate_with(first_error: RequestError) -> tuple[list[ShapeRequest], Abort | None]:
+    """Estimate once against an estimator that fails first with `first_error`, then
+    answers: the requests it got, and the abort if the estimate failed."""
+    sup, cell = _supervisor()
+    got: list[ShapeRequest] = []
+
+    async def estimator(request: ShapeRequest) -> Message:
+        got.append(request)
+        if len(got) == 1:
+            raise first_error
+        return cast(CableShape, _example(CableShape))
+
+    server = cell.serve(keys.query("shape.request").key(CELL), ShapeRequest, estimator)
+    serving = asyncio.create_task(server.run())
     scene = two_clip_scene()
     try:
         await sup.requests.estimate(1, scene, (0, 1), None, None, np.zeros((5, 3)))
     except Abort as abort:
-        return bus, abort
-    return bus, None
+        return got, abort
+    finally:
+        serving.cancel()
+    return got, None
 
 
 async def test_a_warm_start_that_did_not_converge_is_solved_cold() -> None:
-    bus, abort = await _estimate_with(RequestError(ErrorCode.NOT_CONVERGED, "converge"))
+    requests, abort = await _estimate_with(RequestError(ErrorCode.NOT_CONVERGED, "converge"))
     assert abort is None
-    warm, cold = (cast(ShapeRequest, r) for r in bus.requests)
+    warm, cold = requests
     assert warm.warm_start_m is not None
     assert cold.warm_start_m is None
 
 
 async def test_any_other_error_is_not_asked_again_whatever_its_words() -> None:
-    bus, abort = await _estimate_with(RequestError(ErrorCode.IMPOSSIBLE, "did not converge"))
+    requests, abort = await _estimate_with(RequestError(ErrorCode.IMPOSSIBLE, "did not converge"))
     assert abort is not None
     assert abort.reason is AbortReason.IMPOSSIBLE
-    assert len(bus.requests) == 1
+    assert len(requests) == 1
 
 
 def _touch(solid: SolidKind, index: int) -> CollisionEvent:

@@ -4,9 +4,7 @@ the state that same cycle publishes (one world of the 60-edge hose, about 1 s of
 from __future__ import annotations
 
 import asyncio
-import logging
 from pathlib import Path
-from typing import TypeVar, cast
 
 import numpy as np
 import pytest
@@ -14,55 +12,50 @@ import pytest
 from services.sim_cell.app import SimCell
 from services.sim_cell.settings import Settings
 from services.sim_cell.world import SimWorld
-from shared.bus import BusCounters, RateLimitedLog, Subscription, ZenohBus
-from shared.clock import SystemClock
-from shared.messages import Message, SimCommand, SimFaults, SimRobotState
+from shared import keys
+from shared.bus import Subscription
+from shared.messages import SimCommand, SimFaults, SimRobotState
 from shared.params import GripperGeometry
 from shared.runtime import ServiceContext
+from shared.testing.fake_clock import FakeClock
+from shared.testing.memory_bus import InMemoryBus
 
 from .cells import straight_scene
 
-M = TypeVar("M", bound=Message)
-
-
-class _Bus:
-    """Records what the cell publishes."""
-
-    def __init__(self) -> None:
-        self.sent: list[Message] = []
-
-    def publish(self, key: str, message: Message, *, reliable: bool = True) -> Message:
-        del key, reliable
-        self.sent.append(message)
-        return message
-
-
-def _queue(model: type[M]) -> Subscription[M]:
-    log = RateLimitedLog(logging.getLogger(__name__))
-    return Subscription("q", model, False, 64, BusCounters(), log)
+CELL = "t"
+CMD_KEY = keys.topic("sim.cmd").key(CELL)
 
 
 @pytest.fixture
-def cell() -> tuple[SimCell, _Bus]:
+def cell() -> tuple[SimCell, InMemoryBus]:
     scene = straight_scene()
     world = SimWorld(
         scene, GripperGeometry(), rng=None, n_edges=60, tcp_start_m=(0.3, 0.2, 0.3), settle_s=0
     )
-    settings = Settings(scene_file=Path("scene.yaml"), cell="t")
-    bus, clock = _Bus(), SystemClock()
-    ctx = ServiceContext("sim_cell", settings, cast(ZenohBus, bus), clock, clock.monotonic())
+    settings = Settings(scene_file=Path("scene.yaml"), cell=CELL)
+    clock = FakeClock()
+    bus = InMemoryBus(clock)
+    ctx = ServiceContext("sim_cell", settings, bus, clock, clock.monotonic())
     return SimCell(ctx, settings, scene, world), bus
 
 
-def _last_state(bus: _Bus) -> SimRobotState:
-    return [m for m in bus.sent if isinstance(m, SimRobotState)][-1]
+def _states(bus: InMemoryBus) -> Subscription[SimRobotState]:
+    return bus.subscribe(keys.topic("sim.robot").key(CELL), SimRobotState, latest_only=True)
+
+
+async def _last_state(bus: InMemoryBus, states: Subscription[SimRobotState]) -> SimRobotState:
+    await bus.settled()
+    assert states.last is not None
+    return states.last
 
 
 async def test_a_halt_that_comes_during_the_step_is_in_that_cycles_state(
-    cell: tuple[SimCell, _Bus], monkeypatch: pytest.MonkeyPatch
+    cell: tuple[SimCell, InMemoryBus], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     sim, bus = cell
-    commands, faults = _queue(SimCommand), _queue(SimFaults)
+    commands = bus.subscribe(CMD_KEY, SimCommand, latest_only=False)
+    faults = bus.subscribe(keys.topic("sim.fault").key(CELL), SimFaults, latest_only=False)
+    states = _states(bus)
     start, q = sim.world.tcp_pose()
     follow = SimCommand(
         kind="follow",
@@ -71,18 +64,20 @@ async def test_a_halt_that_comes_during_the_step_is_in_that_cycles_state(
         orientations_wxyz=q[None, :],
         speed_m_s=0.1,
     )
-    commands.inject(follow, 0.0)
+    bus.publish(CMD_KEY, follow)
+    await bus.settled()
     await sim.cycle(commands, faults, 4)
-    assert _last_state(bus).moving
-    assert _last_state(bus).motion_id == 3
+    state = await _last_state(bus, states)
+    assert state.moving
+    assert state.motion_id == 3
 
     loop = asyncio.get_running_loop()
     step = sim.world.step
 
     def step_while_a_halt_comes(n: int) -> None:  # runs in the worker thread, as on the bus
         step(n)
-        loop.call_soon_threadsafe(commands.inject, SimCommand(kind="halt"), 0.0)
+        loop.call_soon_threadsafe(bus.publish, CMD_KEY, SimCommand(kind="halt"))
 
     monkeypatch.setattr(sim.world, "step", step_while_a_halt_comes)
     await sim.cycle(commands, faults, 4)
-    assert not _last_state(bus).moving
+    assert not (await _last_state(bus, states)).moving
