@@ -96,7 +96,7 @@ class _Actions:
     def grasp_before_m(self, r: Route) -> float:
         """Arc from the grasp point to the next clip (`clipping.grasp_before_m`)."""
         clip = r.scene.clips[r.next_clip]
-        return grasp_before_m(clip, r.scene.planner.gripper, self.s.grasp_clearance_m)
+        return grasp_before_m(clip, self.requests.geometry, self.s.grasp_clearance_m)
 
     async def estimate(
         self, r: Route, tcp: TcpPose | None, also_clipped: tuple[int, ...] = ()
@@ -136,7 +136,9 @@ class _Actions:
         r.compute_s += plan.compute_s
         if result.outcome != "reached":
             end = result.goal_positions_m[-1] if len(result.goal_positions_m) else None
-            if not near_enough(result.target_m, tcp.position_m, end, r.scene, r.next_clip):
+            if not near_enough(
+                result.target_m, tcp.position_m, end, r.scene, self.requests.geometry, r.next_clip
+            ):
                 stuck = result.stuck_at_m
                 where = "" if stuck is None else f" at {np.round(stuck, 3).tolist()} m"
                 raise Abort(AbortReason.PLANNER_STUCK, f"{result.outcome}{where}")
@@ -269,7 +271,7 @@ class Procedure:
         """Close in small steps until the pads feel the cable: that opening is D."""
         self.machine.goto(S.CLOSING)
         await self.link.gripper(self.s.closing_start_m, self.s.slide_force_n)
-        params = ClosingParams(max_opening_m=r.scene.planner.gripper.max_opening_m, touch=touch)
+        params = ClosingParams(max_opening_m=self.act.requests.geometry.max_opening_m, touch=touch)
         opening = self.s.closing_start_m
         while True:
             frame = await self.inputs.new_frames(3)
@@ -375,7 +377,7 @@ class Procedure:
         self.machine.goto(S.REOPENING)
         # Let go as wide as the gripper opens, then over the clip to past it, down on the
         # cable and close to D (docs/routing-supervisor.md, reopening).
-        await self.link.gripper(r.scene.planner.gripper.max_opening_m, self.s.slide_force_n)
+        await self.link.gripper(self.act.requests.geometry.max_opening_m, self.s.slide_force_n)
         tcp = await self.inputs.tcp()
         curve = None
         if r.uses_field:

@@ -19,6 +19,7 @@ from services.routing_supervisor.settings import Settings
 from shared import keys
 from shared.abort_reasons import AbortReason
 from shared.arrays import F64Array
+from shared.cell_config import gripper_of
 from shared.curve import CableCurve
 from shared.errors import BusError, RequestError
 from shared.messages import (
@@ -66,6 +67,7 @@ class Requests:
         self.ctx = ctx
         self.s = settings
         self.inputs = inputs
+        self.geometry = gripper_of(settings.cell_file)  # the cell file's gripper (or the sim's)
 
     async def estimate(
         self,
@@ -85,6 +87,7 @@ class Requests:
             clipped=clipped,
             tcp=None if tcp is None else Pose.of(tcp.position_m, tcp.quat_wxyz),
             tcp_arc_m=tcp_arc_m,
+            tcp_held_length_m=None if tcp is None else self.geometry.pad_length_m,
             warm_start_m=warm_start_m,
         )
         key = keys.query("shape.request").key(self.s.cell)
@@ -124,7 +127,7 @@ class Requests:
             local=local,
             shape_nodes_m=nodes_m,
             field=scene.planner.field,
-            gripper=scene.planner.gripper,
+            gripper=self.geometry,
             approach_clip=approach_clip,
         )
         try:

@@ -32,6 +32,7 @@ from services.sim_cell.settings import Settings
 from services.sim_cell.world import SimWorld
 from shared import keys
 from shared.bus import Subscription
+from shared.cell_config import gripper_of
 from shared.errors import DriverError
 from shared.messages import (
     Pose,
@@ -308,7 +309,7 @@ async def run(ctx: ServiceContext) -> None:
     world = await asyncio.to_thread(
         SimWorld,
         scene,
-        scene.planner.gripper,
+        gripper_of(settings.cell_file),
         rng=np.random.default_rng(settings.seed),
         n_edges=settings.n_edges,
         settle_s=settings.settle_s,

@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from services.sim_cell.events import Collision, Contact, Event
+from services.sim_cell.mjcf.bits import GRIPPER_BIT
 from services.sim_cell.taxels import PadSample, TaxelImage
 from shared.arrays import F64Array
 from shared.messages.codes import GripperPart, SolidKind
@@ -35,7 +36,7 @@ def geom_kinds(model: mujoco.MjModel) -> I64Array:
         name = model.geom(g).name
         if name in ("pad0", "pad1"):
             code[g] = 1 + int(name == "pad1")
-        elif name.startswith(("finger", "palm")):
+        elif model.geom_contype[g] == GRIPPER_BIT:  # fingers, palm, every block above
             code[g] = 4
         elif name.startswith(("clip", "obstacle")):
             code[g] = FIXTURE_BIT
@@ -43,8 +44,9 @@ def geom_kinds(model: mujoco.MjModel) -> I64Array:
 
 
 def gripper_part(geom_name: str) -> GripperPart:
-    """'finger0_body' → FINGER0, 'pad1' → PAD1, 'palm' → PALM."""
-    return GripperPart(geom_name.split("_", maxsplit=1)[0])
+    """The gripper body a geom is: 'finger0_body' → 'finger0'; pads and blocks ('pad1',
+    'palm', 'tool_flange') are named as their geoms."""
+    return geom_name.removesuffix("_body") if geom_name.startswith("finger") else geom_name
 
 
 def solid_of(geom_name: str) -> tuple[SolidKind, int]:

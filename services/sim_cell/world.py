@@ -35,7 +35,7 @@ from services.sim_cell.taxels import TaxelImage
 from shared import rotations
 from shared.arrays import F64Array
 from shared.errors import DriverError
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import Scene
 
 

@@ -20,6 +20,7 @@ IMPURE_PACKAGES = {"commands", "sim_cell", "drivers"}
 PURE_SHARED = {
     "shared/abort_reasons.py",
     "shared/curve.py",
+    "shared/footprint.py",
     "shared/ordering.py",
     "shared/polyline.py",
     "shared/rotations.py",
@@ -40,6 +41,8 @@ ALLOWED_SHARED = {
     "shared.abort_reasons",
     "shared.arrays",
     "shared.curve",
+    "shared.footprint",
+    "shared.gripper",
     "shared.ordering",
     "shared.polyline",
     "shared.rotations",

@@ -126,7 +126,7 @@ def test_route_refuses_bad_outputs_and_cell_files_before_it_starts(tmp_path: Pat
     line = one_line_error(
         cableroute("route", str(DEFAULT), "--hardware-drivers", str(cell)), EXIT_BAD_INPUT
     )
-    assert line.startswith(f"cableroute route: {cell}: tactile")
+    assert line.startswith(f"cableroute route: {cell}: robot.gripper")  # a cell names its gripper
     line = one_line_error(cableroute("route", str(tmp_path / "none.yaml")), EXIT_BAD_INPUT)
     assert "cannot read scene file" in line
 

@@ -24,7 +24,6 @@ from shared.messages import (
     CollisionEvent,
     CommandStatus,
     ErrorCode,
-    GripperPart,
     Message,
     MotionOutcome,
     MotionRequest,
@@ -246,7 +245,7 @@ async def test_any_other_error_is_not_asked_again_whatever_its_words() -> None:
 
 def _touch(solid: SolidKind, index: int) -> CollisionEvent:
     return CollisionEvent(
-        body=GripperPart.FINGER0,
+        body="finger0",
         solid=solid,
         solid_index=index,
         position_m=np.zeros(3),

@@ -20,7 +20,14 @@ PURE = (
     "reactions",
     "estimate",
 )
-ALLOWED_SHARED = {"shared.arrays", "shared.curve", "shared.scene", "shared.params", "shared.errors"}
+ALLOWED_SHARED = {
+    "shared.arrays",
+    "shared.curve",
+    "shared.gripper",
+    "shared.scene",
+    "shared.params",
+    "shared.errors",
+}
 FORBIDDEN_STDLIB = {"time", "logging", "asyncio", "random"}
 
 

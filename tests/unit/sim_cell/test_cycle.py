@@ -14,8 +14,8 @@ from services.sim_cell.settings import Settings
 from services.sim_cell.world import SimWorld
 from shared import keys
 from shared.bus import Subscription
+from shared.gripper import GripperGeometry
 from shared.messages import SimCommand, SimFaults, SimRobotState
-from shared.params import GripperGeometry
 from shared.runtime import ServiceContext
 from shared.testing.fake_clock import FakeClock
 from shared.testing.memory_bus import InMemoryBus

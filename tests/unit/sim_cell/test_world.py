@@ -16,8 +16,8 @@ from services.sim_cell.taxels import TAXEL_SIGMA_M, cell_integrals
 from services.sim_cell.world import SimWorld
 from shared import rotations
 from shared import tactile_layout as tl
-from shared.messages import GripperPart, SolidKind
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
+from shared.messages import SolidKind
 from shared.scene import load_scene
 
 from .cells import (
@@ -345,9 +345,4 @@ def test_coming_down_on_a_clip_is_a_collision_with_that_clip() -> None:
     hits = [e for e in world.events() if isinstance(e, Collision)]
     assert hits
     assert {(h.solid, h.solid_index) for h in hits} == {CLIP_1}
-    assert {h.gripper_part for h in hits} <= {
-        GripperPart.FINGER0,
-        GripperPart.FINGER1,
-        GripperPart.PAD0,
-        GripperPart.PAD1,
-    }
+    assert {h.gripper_part for h in hits} <= {"finger0", "finger1", "pad0", "pad1"}
