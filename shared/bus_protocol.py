@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Awaitable, Callable
 from typing import Protocol, TypeVar
 
-from shared.bus import DEFAULT_FIFO_DEPTH, BusCounters, Presence, Server, Subscription
+from shared.bus import DEFAULT_FIFO_DEPTH, BusCounters, Mailbox, Presence, Server, Subscription
 from shared.messages import Message
 
 M = TypeVar("M", bound=Message)
@@ -45,6 +45,10 @@ class Bus(Protocol):
         self, key_expr: str, on_sample: Callable[[str, bytes, str, int | None], None]
     ) -> Callable[[], None]:
         """Every sample under `key_expr`, undecoded; returns an undeclare function."""
+        ...
+
+    def mailbox(self, key_expr: str, depth: int) -> Mailbox:
+        """The newest `depth` samples under `key_expr`, undecoded, taken when wanted."""
         ...
 
     def serve(

@@ -22,8 +22,10 @@ import zenoh
 from shared.bus import (
     DEFAULT_FIFO_DEPTH,
     BusCounters,
+    Mailbox,
     Presence,
     RateLimitedLog,
+    RawSample,
     Server,
     Subscription,
     _Raw,
@@ -52,6 +54,7 @@ class _Network:
 
     subscriptions: list[Subscription[Any]] = field(default_factory=list)
     raw: list[tuple[str, RawCallback]] = field(default_factory=list)
+    mailboxes: list[tuple[str, Mailbox]] = field(default_factory=list)
     servers: list[Server[Any]] = field(default_factory=list)
     tokens: list[str] = field(default_factory=list)
     watchers: list[tuple[str, Presence]] = field(default_factory=list)
@@ -112,6 +115,9 @@ class InMemoryBus:
         for sub in self._net.subscriptions:
             if _matches(sub.key, key):
                 self._later(sub._push, self._raw(payload, encoding))
+        for key_expr, box in self._net.mailboxes:
+            if _matches(key_expr, key):  # at once: Zenoh's thread puts it, not the loop
+                box.put(RawSample(key, payload, encoding))
         stamp_ns = self.clock.time_ns()
         for key_expr, on_sample in self._net.raw:
             if _matches(key_expr, key):
@@ -124,7 +130,8 @@ class InMemoryBus:
         del model, reliable
 
         def matched() -> bool:
-            keys = [s.key for s in self._net.subscriptions] + [k for k, _ in self._net.raw]
+            keys = [s.key for s in self._net.subscriptions]
+            keys += [k for k, _ in self._net.raw] + [k for k, _ in self._net.mailboxes]
             return any(_matches(k, key) for k in keys)
 
         async def until_matched() -> None:
@@ -171,6 +178,15 @@ class InMemoryBus:
 
         self._closables.append(undeclare)
         return undeclare
+
+    def mailbox(self, key_expr: str, depth: int) -> Mailbox:
+        """A Mailbox of the newest `depth` samples under `key_expr`, filled as they are put."""
+        box = Mailbox(depth)
+        entry = (key_expr, box)
+        self._net.mailboxes.append(entry)
+        self._net.subscribed.set()
+        self._closables.append(lambda: self._net.mailboxes.remove(entry))
+        return box
 
     def serve(
         self, key: str, model: type[M], handler: Callable[[M], Awaitable[Message]]

@@ -157,6 +157,18 @@ async def test_raw_subscribers_see_every_key_under_their_expression() -> None:
     ]
 
 
+async def test_a_mailbox_keeps_the_newest_samples_undecoded() -> None:
+    bus = InMemoryBus()
+    box = bus.peer().mailbox(keys.everything(CELL), depth=2)
+    bus.put_raw(STATE_KEY, b"bad", "x")
+    for i in range(3):
+        bus.publish(STOP_KEY, StopCommand(reason=str(i), source="test"))
+    taken = box.take()  # put at once, as Zenoh's thread does: no loop turn needed
+    assert [(s.key, s.encoding) for s in taken] == [(STOP_KEY, encoding_for(StopCommand))] * 2
+    assert [msgpack.unpackb(s.payload)["reason"] for s in taken] == ["1", "2"]
+    assert box.dropped == 2
+
+
 async def test_liveliness_shows_presence_with_history_and_departure() -> None:
     watcher = InMemoryBus()
     service = watcher.peer()
