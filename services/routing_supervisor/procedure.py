@@ -213,6 +213,7 @@ class Procedure:
             motion_s=self.link.motion_s,
             executed_path_m=self.link.executed_path_m(),
             planned_paths_m=tuple(r.planned),
+            phases=self.link.executed_phases(),
         )
         self.ctx.bus.publish(self._summary_key, summary)
         return summary

@@ -24,6 +24,7 @@ PURE_SHARED = {
     "shared/ordering.py",
     "shared/polyline.py",
     "shared/rotations.py",
+    "shared/route_phases.py",
     "shared/tactile_layout.py",
     "shared/errors.py",
 }
@@ -33,6 +34,7 @@ PURE_COMMANDS = {
     "services/commands/scene_draw.py",
     "services/commands/scene_generator.py",
     "services/commands/scene_shapes.py",
+    "services/commands/video_timing.py",
     "services/commands/workspace_check.py",
 }
 ALLOWED_ROOTS = {"numpy", "scipy", "__future__", "shared", "services"}
@@ -47,6 +49,7 @@ ALLOWED_SHARED = {
     "shared.polyline",
     "shared.rotations",
     "shared.params",
+    "shared.route_phases",
     "shared.tactile_layout",
     "shared.errors",
     "shared.messages.codes",  # enums only, standard library
