@@ -6,7 +6,14 @@ from __future__ import annotations
 from collections.abc import Awaitable, Callable
 from typing import Protocol, TypeVar
 
-from shared.bus import DEFAULT_FIFO_DEPTH, BusCounters, Mailbox, Presence, Server, Subscription
+from shared.bus_endpoints import (
+    DEFAULT_FIFO_DEPTH,
+    BusCounters,
+    Mailbox,
+    Presence,
+    Server,
+    Subscription,
+)
 from shared.messages import Message
 
 M = TypeVar("M", bound=Message)

@@ -28,7 +28,8 @@ from typing import NoReturn, TypeVar, cast
 from pydantic import ValidationError
 
 from shared import keys
-from shared.bus import Server, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Server
 from shared.bus_protocol import Bus
 from shared.clock import Clock, SystemClock
 from shared.errors import BusError, ConfigError

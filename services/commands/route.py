@@ -47,7 +47,8 @@ from services.commands.live_view import add_view_option, view_url, with_view
 from services.commands.outputs import output_file, picture_file, video_file
 from shared import keys
 from shared.abort_reasons import AbortReason
-from shared.bus import Subscription, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Subscription
 from shared.cell_config import load_cell
 from shared.errors import BusError, ConfigError
 from shared.launcher import Launcher, LaunchError, free_port

@@ -32,7 +32,8 @@ from services.commands.route import held_clips, route_once
 from services.commands.suite_table import RouteRow, hose_name, markdown, summarise
 from services.recorder.drivers.mcap_read import RecordingError
 from shared import keys
-from shared.bus import Subscription, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Subscription
 from shared.cell_config import CellConfig, load_cell
 from shared.errors import BusError, ConfigError, SceneError
 from shared.launcher import Launcher, LaunchError

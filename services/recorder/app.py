@@ -22,7 +22,7 @@ from services.recorder.drivers.mcap_file import McapSink, env_metadata, settings
 from services.recorder.naming import recording_name
 from services.recorder.settings import Settings
 from shared import keys
-from shared.bus import RateLimitedLog
+from shared.bus_endpoints import RateLimitedLog
 from shared.codec import decode
 from shared.errors import ConfigError, DecodeError
 from shared.messages import Health, SceneAnnouncement

@@ -30,7 +30,7 @@ from services.robot_gateway.drivers.sim import SimRobotDriver
 from services.robot_gateway.safety import Limits, check_motion, distance_to_polyline_m
 from services.robot_gateway.settings import Settings
 from shared import keys
-from shared.bus import Subscription
+from shared.bus_endpoints import Subscription
 from shared.cell_config import load_cell
 from shared.errors import DriverError
 from shared.messages import (

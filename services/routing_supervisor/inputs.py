@@ -16,7 +16,7 @@ from services.routing_supervisor.settings import Settings
 from services.routing_supervisor.transitions import Transitions
 from shared import keys
 from shared.abort_reasons import AbortReason
-from shared.bus import Subscription
+from shared.bus_endpoints import Subscription
 from shared.messages import Message, RobotState, TactileFrame
 from shared.runtime import ServiceContext
 

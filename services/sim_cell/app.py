@@ -31,7 +31,7 @@ from services.sim_cell.faults import FaultyStream
 from services.sim_cell.settings import Settings
 from services.sim_cell.world import SimWorld
 from shared import keys
-from shared.bus import Subscription
+from shared.bus_endpoints import Subscription
 from shared.cell_config import gripper_of
 from shared.errors import DriverError
 from shared.messages import (

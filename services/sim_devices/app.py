@@ -33,7 +33,7 @@ from services.sim_devices.settings import Settings
 from services.tactile_gateway.drivers.calibration_file import load_calibration
 from services.tactile_gateway.drivers.fake_pads import FakePads
 from shared import keys
-from shared.bus import Subscription
+from shared.bus_endpoints import Subscription
 from shared.cell_config import load_cell
 from shared.errors import BusError, DriverError
 from shared.messages import Message, SimCommand, SimPadForces, SimRobotState

@@ -24,7 +24,7 @@ from foxglove.websocket import ChannelView, Client, ServerListener
 from services.viewer.drivers.foxglove_sink import FoxgloveViews
 from services.viewer.settings import Settings
 from shared import keys
-from shared.bus import Mailbox, RateLimitedLog
+from shared.bus_endpoints import Mailbox, RateLimitedLog
 from shared.cell_config import gripper_of
 from shared.codec import decode
 from shared.errors import ConfigError, DecodeError

@@ -19,7 +19,7 @@ from typing import Any, TypeVar
 
 import zenoh
 
-from shared.bus import (
+from shared.bus_endpoints import (
     DEFAULT_FIFO_DEPTH,
     BusCounters,
     Mailbox,

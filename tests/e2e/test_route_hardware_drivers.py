@@ -33,7 +33,8 @@ from services.tactile_gateway.drivers.calibration_file import (
 )
 from services.tactile_gateway.drivers.fake_pads import FakePads
 from shared import keys
-from shared.bus import Subscription, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Subscription
 from shared.launcher import Launcher, free_port
 from shared.messages import (
     Message,

@@ -36,7 +36,8 @@ from services.commands.route import route_once
 from services.recorder.drivers.mcap_recover import intact_records
 from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
-from shared.bus import Presence, Subscription, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Presence, Subscription
 from shared.codec import decode
 from shared.launcher import Launcher
 from shared.messages import (

@@ -19,7 +19,8 @@ import pytest
 from services.commands.route import route_once
 from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
-from shared.bus import Subscription, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Subscription
 from shared.launcher import Launcher
 from shared.messages import Health, RoutingStatus, SimFaults, StreamFaults
 from shared.scene import load_scene

@@ -23,7 +23,8 @@ from pathlib import Path
 import pytest
 
 from shared import keys
-from shared.bus import Subscription, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Subscription
 from shared.errors import BusError, RequestError
 from shared.launcher import RouterProcess, free_port, running_cell
 from shared.messages import Empty, Health, Message, RobotState, SimRobotState, TactileFrame

@@ -41,7 +41,8 @@ import pytest
 
 from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
-from shared.bus import Subscription, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Subscription
 from shared.launcher import RouterProcess, running_cell
 from shared.messages import (
     CommandStatus,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from shared.bus import Mailbox, RawSample
+from shared.bus_endpoints import Mailbox, RawSample
 
 
 def _sample(i: int) -> RawSample:

@@ -16,7 +16,7 @@ import time
 
 from services.robot_gateway.drivers.base import Contact, PathCommand, RobotSample
 from shared import keys
-from shared.bus import Subscription
+from shared.bus_endpoints import Subscription
 from shared.bus_protocol import Bus
 from shared.errors import BusError, DriverError
 from shared.messages import SimCommand, SimRobotState

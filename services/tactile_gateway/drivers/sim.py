@@ -16,7 +16,7 @@ import numpy as np
 from services.tactile_gateway.calibration import Calibration
 from services.tactile_gateway.drivers.base import RawFrame
 from shared import keys
-from shared.bus import Subscription
+from shared.bus_endpoints import Subscription
 from shared.bus_protocol import Bus
 from shared.errors import DriverError
 from shared.messages import SimPadForces

@@ -12,7 +12,7 @@ from services.robot_gateway.app import Gateway
 from services.robot_gateway.drivers.base import PathCommand, RobotSample
 from services.robot_gateway.settings import Settings
 from shared import keys
-from shared.bus import Subscription
+from shared.bus_endpoints import Subscription
 from shared.messages import (
     CommandStatus,
     Health,

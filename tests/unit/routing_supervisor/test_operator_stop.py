@@ -18,7 +18,7 @@ from services.routing_supervisor.route import Abort
 from services.routing_supervisor.settings import Settings
 from shared import keys
 from shared.abort_reasons import AbortReason
-from shared.bus import Subscription
+from shared.bus_endpoints import Subscription
 from shared.messages import (
     CommandStatus,
     GripperCommand,

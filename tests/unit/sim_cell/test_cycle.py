@@ -13,7 +13,7 @@ from services.sim_cell.app import SimCell
 from services.sim_cell.settings import Settings
 from services.sim_cell.world import SimWorld
 from shared import keys
-from shared.bus import Subscription
+from shared.bus_endpoints import Subscription
 from shared.gripper import GripperGeometry
 from shared.messages import SimCommand, SimFaults, SimRobotState
 from shared.runtime import ServiceContext
