@@ -28,7 +28,7 @@ from services.robot_gateway.tracking import (
     MotionTrack,
     MotionVerdict,
 )
-from shared.bus import Subscription
+from shared.bus_endpoints import Subscription
 from shared.messages import (
     CommandStatus,
     GripperCommand,
