@@ -249,16 +249,22 @@ def _progress(total: int) -> Callable[[Outcome], None]:
     return done
 
 
+def _usage_problem(args: argparse.Namespace) -> str | None:
+    """What is wrong with the command line before anything is read (None: nothing)."""
+    if not Path(args.folder).is_dir():
+        return f"suite folder not found: {args.folder}"
+    if args.workers < 1 or args.repeats < 1:
+        return "--workers and --repeats must be at least 1"
+    if args.ray and importlib.util.find_spec("ray") is None:
+        return "--ray needs the ray extra: pip install 'cableroute[ray]'"
+    return None
+
+
 def _run(args: argparse.Namespace) -> int:
     folder = Path(args.folder)
-    if not folder.is_dir():
-        return fail("suite", f"suite folder not found: {folder}", EXIT_BAD_INPUT)
-    if args.workers < 1 or args.repeats < 1:
-        return fail("suite", "--workers and --repeats must be at least 1", EXIT_BAD_INPUT)
-    if args.ray and importlib.util.find_spec("ray") is None:
-        return fail(
-            "suite", "--ray needs the ray extra: pip install 'cableroute[ray]'", EXIT_BAD_INPUT
-        )
+    problem = _usage_problem(args)
+    if problem is not None:
+        return fail("suite", problem, EXIT_BAD_INPUT)
     try:
         cell = load_cell(Path(args.cell) if args.cell else default_cell())
         jobs = jobs_of(folder, args.repeats, cell)
@@ -268,7 +274,12 @@ def _run(args: argparse.Namespace) -> int:
         return fail("suite", exc, EXIT_BAD_INPUT)
     done = _progress(len(jobs))
     if args.ray:
-        outcomes = run_ray(jobs, args.ray, args.workers, out, args.timeout_s, done)
+        from services.commands.suite_ray import RayUnavailableError
+
+        try:
+            outcomes = run_ray(jobs, args.ray, args.workers, out, args.timeout_s, done)
+        except RayUnavailableError as exc:
+            return fail("suite", exc, EXIT_CANNOT_RUN)
     else:
         outcomes = asyncio.run(run_local(jobs, args.workers, out, args.timeout_s, done))
     print(write_outputs(out, outcomes))

@@ -12,8 +12,14 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from shared.errors import CableRouteError
+
 if TYPE_CHECKING:
     from services.commands.suite import Job, Outcome
+
+
+class RayUnavailableError(CableRouteError):
+    """The Ray instance or cluster could not be started or reached."""
 
 
 def _route(job: Job, out: str, timeout_s: float) -> Outcome:
@@ -33,10 +39,14 @@ def run_on_ray(
     """Every job on the cluster; results in job order, `done` called as each ends."""
     import ray
 
-    if address == "local":
-        ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
-    else:
-        ray.init(address=address, log_to_driver=False)
+    try:
+        if address == "local":
+            ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    except Exception as exc:  # noqa: BLE001 (Ray raises bare Exceptions when a raylet dies)
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise RayUnavailableError(f"Ray did not start at {address!r}: {first}") from None
     try:
         task: Any = ray.remote(num_cpus=1)(_route)
         pending = {task.remote(job, str(out), timeout_s): k for k, job in enumerate(jobs)}

@@ -15,10 +15,8 @@ pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.timeout(900)
-def test_two_scenes_on_a_local_ray_instance_with_one_worker(tmp_path: Path) -> None:
-    """Two scenes, one route each, fanned out as Ray tasks on a local one-CPU instance: the
-    command exits 0 and writes one row per route, with the pictures and the contact sheet."""
+def _suite(tmp_path: Path, *runner: str) -> tuple[subprocess.CompletedProcess[str], Path]:
+    """`cableroute suite` over two shipped scenes, one route each, with `runner`'s flags."""
     suite = tmp_path / "suite"
     suite.mkdir()
     shutil.copy(REPO / "deploy" / "scenarios" / "default.yaml", suite / "a-default.yaml")
@@ -31,10 +29,7 @@ def test_two_scenes_on_a_local_ray_instance_with_one_worker(tmp_path: Path) -> N
             "services.cli",
             "suite",
             str(suite),
-            "--ray",
-            "local",
-            "--workers",
-            "1",
+            *runner,
             "--out",
             str(out),
             "--timeout-s",
@@ -46,8 +41,10 @@ def test_two_scenes_on_a_local_ray_instance_with_one_worker(tmp_path: Path) -> N
         timeout=880,
         check=False,
     )
-    assert run.returncode == 0, run.stderr[-2000:]
-    assert "Traceback" not in run.stderr
+    return run, out
+
+
+def _check_tables(out: Path) -> None:
     report = json.loads((out / "suite.json").read_text())
     assert [r["scene"] for r in report["routes"]] == ["a-default", "b-config-1"]
     assert report["summary"]["all"]["routes"] == 2
@@ -61,3 +58,27 @@ def test_two_scenes_on_a_local_ray_instance_with_one_worker(tmp_path: Path) -> N
         "b-config-1-1.png",
     ]
     assert list((out / "recordings").glob("*.mcap"))
+
+
+@pytest.mark.timeout(900)
+def test_two_scenes_one_cell_at_a_time(tmp_path: Path) -> None:
+    """Two scenes routed by the local runner, one cell at a time: the command exits 0 and
+    writes one row per route, with the pictures and the contact sheet."""
+    run, out = _suite(tmp_path, "--workers", "1")
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "Traceback" not in run.stderr
+    _check_tables(out)
+
+
+@pytest.mark.timeout(900)
+def test_two_scenes_as_ray_tasks_or_a_clear_line_when_ray_cannot_start(tmp_path: Path) -> None:
+    """The same on a local one-CPU Ray instance. Ray's raylet gives up when its agents take
+    over 15 s to start (ray-project/ray#65983, a loaded machine): then the suite must end
+    with exit 3 and one line saying Ray did not start, never a traceback."""
+    run, out = _suite(tmp_path, "--ray", "local", "--workers", "1")
+    assert "Traceback" not in run.stderr
+    if run.returncode == 3 and "Ray did not start" in run.stderr:
+        assert run.stderr.strip().splitlines()[-1].startswith("cableroute suite: Ray did not")
+        return
+    assert run.returncode == 0, run.stderr[-2000:]
+    _check_tables(out)
