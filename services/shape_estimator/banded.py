@@ -31,6 +31,8 @@ _SERIES_BELOW_RAD = 1e-2  # as model.py
 _R6, _C6 = np.triu_indices(6)
 _R9, _C9 = np.triu_indices(9)
 _SWAP = np.array([3, 4, 5, 0, 1, 2])  # (a, b) → (b, a) = ∇C
+_I36, _J36 = np.divmod(np.arange(36), 6)  # entry (i, j) of a 6 × 6 outer product, row-major
+_I9 = np.arange(9)
 IntArray = npt.NDArray[np.intp]
 
 
@@ -74,9 +76,11 @@ def _half_q_hessian(x: F64Array) -> F64Array:
 _AB_TO_NODES = (NODES_FROM_AB[:, None, _R9] * NODES_FROM_AB[None, :, _C9]).reshape(36, len(_R9))
 _DOT_CROSS = _polarise(_dot_and_cross)  # (36, 4)
 _SWAP_EYE = np.block([[np.zeros((3, 3)), np.eye(3)], [np.eye(3), np.zeros((3, 3))]])  # ∇²C
-# bend features (rank part (36), 2φ_q x ⊗ x (36), φ_C (1)) → upper triangle of the node block
+# bend features (the rank part as ½∇q ⊗ (ΦU)_q and ∇C ⊗ (ΦU)_C (36 + 36), 2φ_q x ⊗ x (36),
+# φ_C (1)) → the upper triangle of the node block
 _BEND_MAP = np.vstack(
     (
+        _AB_TO_NODES,
         _AB_TO_NODES,
         _polarise(_half_q_hessian) @ _AB_TO_NODES,
         _SWAP_EYE.reshape(1, 36) @ _AB_TO_NODES,
@@ -88,31 +92,32 @@ _STRETCH_MAP[(_R6 % 3) * 3 + (_C6 % 3), np.arange(len(_R6))] = np.where(
     (_R6 < 3) == (_C6 < 3), 1.0, -1.0
 )
 _STRETCH_MAP[9] = _STRETCH_MAP[:9][[0, 4, 8]].sum(axis=0)  # the isotropic part, I
-# series near β = 0 in powers (1, β², β⁴, β⁶): 1/u = sin β/β, and v's numerator, denominator
-_SERIES = np.array(
-    [
-        [1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0],
-        [1.0 / 3.0, -1.0 / 30.0, 1.0 / 840.0, 0.0],
-        [1.0, -1.0 / 3.0, 2.0 / 45.0, 0.0],
-    ]
-)
 
 
 class _Tables:
-    """Index tables of one layout (n links, held nodes): gathers, and one scatter target.
+    """Index tables of one layout (n links, held nodes): gathers, and two scatter targets.
 
-    The scatter target is [band (9·3(n + 1)) | ∇U (3(n + 1)) | discarded bin].
+    Gathers read the flat links e (3n,) and the rank part's (U, ΦU) rows; the scatter target
+    of `evaluate` is [band (9·3(n + 1)) | ∇U (3(n + 1)) | discarded bin], that of `gradient`
+    ∇U alone. `values` lays out `evaluate`'s scatter values: [stretch (n, 21) | bend (m, 45) |
+    held diagonal | −g_e (n, 3) | g_e (n, 3) | pair forces (m, 9) | weights (n + 1)].
     """
 
     def __init__(self, n_links: int, held: BoolArray) -> None:
         n_dof = 3 * (n_links + 1)
+        n_pairs = n_links - 1
         self.n_dof = n_dof
         self.size = (BANDS + 1) * n_dof
         self.total = self.size + n_dof + 1
-        pairs = np.arange(n_links - 1)[:, None]
+        pairs = np.arange(n_pairs)[:, None]
         self.pair_index: IntArray = 3 * pairs + np.arange(6)  # (a, b) in the flat links
-        self.ones = np.ones(n_links - 1)
+        self.swap_index: IntArray = 3 * pairs + _SWAP  # (b, a)
+        self.outer_index = (self.pair_index[:, _I36], self.pair_index[:, _J36])  # x ⊗ x
+        link = 3 * np.arange(n_links)[:, None]
+        self.link_outer_index = (link + _I9 // 3, link + _I9 % 3)  # e ⊗ e
         self.length_index: IntArray = pairs + np.repeat([1, 0], 3)  # |b|² × 3, |a|² × 3
+        row = 12 * pairs + np.repeat([0, 6], 36)  # ½∇q ⊗ (ΦU)_q, then ∇C ⊗ (ΦU)_C
+        self.rank_index = (row + np.tile(_I36, 2), row + np.tile(_J36, 2))
         base_s = 3 * np.arange(n_links)[:, None]
         base_b = 3 * pairs
         rows = np.concatenate(((base_s + _R6).ravel(), (base_b + _R9).ravel()))
@@ -121,12 +126,17 @@ class _Tables:
         band = (BANDS + rows - cols) * n_dof + cols
         band[held_dof[rows] | held_dof[cols]] = self.total - 1
         diagonal = BANDS * n_dof + np.flatnonzero(held_dof)
-        self.held_ones = np.ones(len(diagonal))
-        link = (base_s + np.arange(3)).ravel()  # −g_e on node j, +g_e on node j + 1
+        link_dof = (base_s + np.arange(3)).ravel()  # −g_e on node j, +g_e on node j + 1
         pair = (base_b + np.arange(9)).ravel()  # a pair's 9 node forces
         weight = 3 * np.arange(n_links + 1) + 2  # gravity on every z
-        grad = self.size + np.concatenate((link, link + 3, pair, weight))
-        self.index: IntArray = np.concatenate((band, diagonal, grad))
+        grad = np.concatenate((link_dof, link_dof + 3, pair, weight))
+        self.index: IntArray = np.concatenate((band, diagonal, self.size + grad))
+        self.gradient_index: IntArray = grad
+        self.free = (~held).astype(np.float64)[:, None]  # (n + 1, 1): 0 on held nodes
+        # segment boundaries of `values`
+        ends = np.cumsum([21 * n_links, 45 * n_pairs, len(diagonal), 3 * n_links, 3 * n_links])
+        self.segments = (0, *(int(v) for v in ends), int(ends[-1]) + 9 * n_pairs)
+        self.n_values = len(self.index)
 
 
 @lru_cache(maxsize=32)
@@ -136,110 +146,176 @@ def _tables(n_links: int, held_bytes: bytes) -> _Tables:
 
 
 class BandedEnergy:
-    """U, ∇U and H of one model with the `held` (n + 1,) nodes fixed; nodes (n + 1, 3) in m."""
+    """U, ∇U and H of one model with the `held` (n + 1,) nodes fixed; nodes (n + 1, 3) in m.
+
+    Holds work buffers: one instance per solve, not shared between threads.
+    """
 
     def __init__(self, model: CableModel, held: BoolArray) -> None:
         if held.shape != (model.n_links + 1,):
             raise ValueError(f"held must have shape ({model.n_links + 1},), got {held.shape}")
         self._rest = model.rest_lengths_m
         self._k_s = model.stretch_k_n_per_m
+        self._k_s_rest = self._k_s * self._rest  # k_s l = E·A
         self._k_b = model.bend_k_n_m
         self._weights = model.masses_kg * model.gravity_m_s2
-        self._tables = _tables(model.n_links, np.ascontiguousarray(held, dtype=np.bool_).tobytes())
+        t = _tables(model.n_links, np.ascontiguousarray(held, dtype=np.bool_).tobytes())
+        self._tables = t
+        n, m = model.n_links, model.n_links - 1
+        self._values = np.empty(t.n_values)
+        seg = t.segments
+        self._values[seg[2] : seg[3]] = 1.0  # held dofs: identity rows
+        self._values[seg[6] :] = self._weights
+        self._stretch_out = self._values[seg[0] : seg[1]].reshape(n, 21)
+        self._bend_out = self._values[seg[1] : seg[2]].reshape(m, 45)
+        self._neg_g_e = self._values[seg[3] : seg[4]].reshape(n, 3)
+        self._g_e = self._values[seg[4] : seg[5]].reshape(n, 3)
+        self._pair_out = self._values[seg[5] : seg[6]].reshape(m, 9)
+        self._stretch_features = np.empty((n, 10))
+        self._bend_features = np.empty((m, len(_BEND_MAP)))
+        self._u = np.empty((m, 12))  # U = (½∇q, ∇C) per pair
+        self._phi_u = np.empty((m, 12))  # Φ U
+
+    @property
+    def free(self) -> F64Array:
+        """(n + 1, 1): 1.0 on free nodes, 0.0 on held ones."""
+        return self._tables.free
 
     def energy(self, nodes_m: F64Array) -> float:
         """U(ε) in J."""
         e = nodes_m[1:] - nodes_m[:-1]
-        stretch = np.sqrt(np.einsum("ij,ij->i", e, e)) - self._rest
-        x = e.ravel()[self._tables.pair_index]
-        dot_cross = (x[:, :, None] * x[:, None, :]).reshape(-1, 36) @ _DOT_CROSS
+        stretch = np.sqrt((e * e) @ _ONES3) - self._rest
+        flat = e.ravel()
+        i, j = self._tables.outer_index
+        dot_cross = (flat[i] * flat[j]) @ _DOT_CROSS
         m = dot_cross[:, 1:]
-        beta = np.arctan2(np.sqrt(np.einsum("ij,ij->i", m, m)), dot_cross[:, 0])
-        return float(
-            0.5 * (self._k_s @ (stretch * stretch))
-            + 0.5 * (self._k_b @ (beta * beta))
-            + self._weights @ nodes_m[:, 2]
+        beta = np.arctan2(np.sqrt((m * m) @ _ONES3), dot_cross[:, 0])
+        return 0.5 * float(self._k_s @ (stretch * stretch) + self._k_b @ (beta * beta)) + float(
+            self._weights @ nodes_m[:, 2]
         )
+
+    def gradient(self, nodes_m: F64Array) -> F64Array:
+        """∇U (n + 1, 3) in N at `nodes_m`, held nodes included (no Hessian)."""
+        return self.gradient_and_angles(nodes_m)[0]
+
+    def gradient_and_angles(self, nodes_m: F64Array) -> tuple[F64Array, F64Array]:
+        """∇U (n + 1, 3) in N and the bend angles β (n − 1,) in rad at `nodes_m`."""
+        t = self._tables
+        e = nodes_m[1:] - nodes_m[:-1]
+        flat = e.ravel()
+        ll = (e * e) @ _ONES3
+        length = np.sqrt(ll)
+        g_e = ((self._k_s - self._k_s_rest / length)[:, None] * e).ravel()  # k_s (1 − l/L) e
+        i, j = t.outer_index
+        dot_cross = (flat[i] * flat[j]) @ _DOT_CROSS
+        c = dot_cross[:, 0]
+        m = dot_cross[:, 1:]
+        s = np.sqrt((m * m) @ _ONES3)
+        beta = np.arctan2(s, c)
+        r = length[:-1] * length[1:]
+        z = s == 0.0
+        k_r2 = self._k_b / (r * r)
+        two_phi_q = k_r2 * (beta * r + z) / (s + z) * c / r  # k u C / R³, u = β R / S
+        phi_c = -k_r2 * beta * s  # −k β S / R²
+        swap = flat[t.swap_index]
+        half_grad_q = flat[t.pair_index] * ll[t.length_index] - swap * c[:, None]
+        g_ab = two_phi_q[:, None] * half_grad_q + phi_c[:, None] * swap
+        values = np.concatenate((-g_e, g_e, (g_ab @ NODES_FROM_AB).ravel(), self._weights))
+        grad = np.bincount(t.gradient_index, weights=values, minlength=t.n_dof).astype(
+            np.float64, copy=False
+        )
+        return grad.reshape(-1, 3), beta
 
     def evaluate(self, nodes_m: F64Array) -> Evaluation:
         """U, ∇U and H at `nodes_m` (n + 1, 3)."""
         t = self._tables
         k_s, k = self._k_s, self._k_b
         e = nodes_m[1:] - nodes_m[:-1]
-        ll = np.einsum("ij,ij->i", e, e)
+        flat = e.ravel()
+        i, j = t.link_outer_index
+        outer_e = flat[i] * flat[j]  # e ⊗ e, (n, 9)
+        ll = outer_e @ _TRACE9
         length = np.sqrt(ll)
-        ratio = self._rest / length
-        ks_ratio = k_s * ratio
+        ks_ratio = self._k_s_rest / length  # k_s l / L
         geometric = k_s - ks_ratio  # k_s (1 − l/L)
-        x = e.ravel()[t.pair_index]  # (m, 6)
-        outer = (x[:, :, None] * x[:, None, :]).reshape(-1, 36)
+        i, j = t.outer_index
+        outer = flat[i] * flat[j]  # x ⊗ x, (m, 36), x = (a, b)
         dot_cross = outer @ _DOT_CROSS
         c = dot_cross[:, 0]
         m = dot_cross[:, 1:]
-        q = np.einsum("ij,ij->i", m, m)
+        q = (m * m) @ _ONES3
         s = np.sqrt(q)
         beta = np.arctan2(s, c)
         stretch = length - self._rest
-        energy = float(
-            0.5 * (k_s @ (stretch * stretch))
-            + 0.5 * (k @ (beta * beta))
-            + self._weights @ nodes_m[:, 2]
+        b2 = beta * beta
+        energy = 0.5 * float(k_s @ (stretch * stretch) + k @ b2) + float(
+            self._weights @ nodes_m[:, 2]
         )
-        r = length[:-1] * length[1:]
-        sin_b = s / r
-        cos_b = c / r
-        u, v = _u_and_v(beta, sin_b, cos_b, t.ones)
-        # φ's with k: 2φ_q = k u C/R³, φ_C = −k β S/R², 4φ_qq = k u (v C² − 3 C R)/R⁶,
-        # 2φ_qC = k (2 β S − C − u R)/R⁴, φ_CC = k (q + 2 β S C)/R⁴, in cos β = C/R
-        k_r2 = k / (r * r)
-        k_r4 = k_r2 / (r * r)
-        u_cos = u * cos_b
-        two_phi_q = k_r2 * u_cos
-        beta_s2 = 2.0 * beta * s
-        phi_c = -0.5 * k_r2 * beta_s2
-        swap = x[:, _SWAP]
-        half_grad_q = x * ll[t.length_index] - swap * c[:, None]  # (a|b|² − bC, b|a|² − aC)
-        g_ab = two_phi_q[:, None] * half_grad_q + phi_c[:, None] * swap
-        p_qc = k_r4 * (beta_s2 - c - u * r)
-        phi_matrix = np.array(  # Φ, (m, 2, 2): 4φ_qq, 2φ_qC; 2φ_qC, φ_CC
-            (k_r4 * u_cos * (v * cos_b - 3.0), p_qc, p_qc, k_r4 * (q + beta_s2 * c))
-        ).T.reshape(-1, 2, 2)
-        grads = np.array((half_grad_q, swap)).transpose(1, 0, 2)  # U, (m, 2, 6)
-        rank = (grads.transpose(0, 2, 1) @ (phi_matrix @ grads)).reshape(-1, 36)
-        bend = np.concatenate((rank, two_phi_q[:, None] * outer, phi_c[:, None]), axis=1)
-        outer_e = (e[:, :, None] * e[:, None, :]).reshape(-1, 9)
-        stretch_h = np.concatenate(((ks_ratio / ll)[:, None] * outer_e, geometric[:, None]), axis=1)
-        g_e = (geometric[:, None] * e).ravel()
-        values = np.concatenate(
-            (
-                (stretch_h @ _STRETCH_MAP).ravel(),
-                (bend @ _BEND_MAP).ravel(),
-                t.held_ones,
-                -g_e,
-                g_e,
-                (g_ab @ NODES_FROM_AB).ravel(),
-                self._weights,
-            )
+        two_phi_q, phi_c, phi_qq, phi_qc, phi_cc = _bend_coefficients(
+            k, length[:-1] * length[1:], c, q, s, beta, b2
         )
-        flat: F64Array = np.bincount(t.index, weights=values, minlength=t.total).astype(
+        u_rows, phi_u = self._u, self._phi_u
+        half_grad_q, swap = u_rows[:, :6], u_rows[:, 6:]
+        swap[:] = flat[t.swap_index]
+        np.multiply(flat[t.pair_index], ll[t.length_index], out=half_grad_q)
+        half_grad_q -= swap * c[:, None]  # (a|b|² − bC, b|a|² − aC)
+        np.matmul(
+            two_phi_q[:, None] * half_grad_q + phi_c[:, None] * swap,
+            NODES_FROM_AB,
+            out=self._pair_out,
+        )
+        # the rank-2 part Uᵀ Φ U: Φ U row by row, then U_q ⊗ (ΦU)_q and U_C ⊗ (ΦU)_C
+        np.add(phi_qq * half_grad_q, phi_qc * swap, out=phi_u[:, :6])
+        np.add(phi_qc * half_grad_q, phi_cc * swap, out=phi_u[:, 6:])
+        features = self._bend_features
+        i, j = t.rank_index
+        np.multiply(u_rows.ravel()[i], phi_u.ravel()[j], out=features[:, :72])
+        np.multiply(two_phi_q[:, None], outer, out=features[:, 72:108])
+        features[:, 108] = phi_c
+        np.matmul(features, _BEND_MAP, out=self._bend_out)
+        stretch_f = self._stretch_features
+        np.multiply((ks_ratio / ll)[:, None], outer_e, out=stretch_f[:, :9])
+        stretch_f[:, 9] = geometric
+        np.matmul(stretch_f, _STRETCH_MAP, out=self._stretch_out)
+        np.multiply(geometric[:, None], e, out=self._g_e)
+        np.negative(self._g_e, out=self._neg_g_e)
+        flat_out = np.bincount(t.index, weights=self._values, minlength=t.total).astype(
             np.float64, copy=False
         )
-        band = flat[: t.size].reshape(BANDS + 1, t.n_dof)
-        return Evaluation(energy, flat[t.size : t.size + t.n_dof].reshape(-1, 3), band)
+        band = flat_out[: t.size].reshape(BANDS + 1, t.n_dof)
+        return Evaluation(energy, flat_out[t.size : t.size + t.n_dof].reshape(-1, 3), band)
 
 
-def _u_and_v(
-    beta: F64Array, sin_b: F64Array, cos_b: F64Array, ones: F64Array
-) -> tuple[F64Array, F64Array]:
-    """u = β / sin β and v = (sin β − β cos β) / (β sin² β), by series below 1e-2 rad (model.py)."""
-    if beta.min() >= _SERIES_BELOW_RAD:
-        return beta / sin_b, (sin_b - beta * cos_b) / (beta * sin_b * sin_b)
+def _bend_coefficients(
+    k: F64Array, r: F64Array, c: F64Array, q: F64Array, s: F64Array, beta: F64Array, b2: F64Array
+) -> tuple[F64Array, F64Array, F64Array, F64Array, F64Array]:
+    """2φ_q, φ_C (m,) and 4φ_qq, 2φ_qC, φ_CC (m, 1) of ½kβ² per pair, from R, C, q, S, β, β².
+
+    With u = β/sin β = β R / S (S = 0: u = 1) and v = (sin β − β cos β)/(β sin² β) (by its
+    series below 1e-2 rad): 2φ_q = k u C/R³, φ_C = −k β S/R², 4φ_qq = k u (v C² − 3 C R)/R⁶,
+    2φ_qC = k (2 β S − C − u R)/R⁴, φ_CC = k (q + 2 β S C)/R⁴, written in cos β = C/R.
+    """
+    cos_b = c / r
     small = beta < _SERIES_BELOW_RAD
-    b2 = beta * beta
-    b4 = b2 * b2
-    series = _SERIES @ np.array((ones, b2, b4, b4 * b2))
-    bs = beta + small  # any non-zero value where small: replaced by the series
-    ss = sin_b + small
-    u = np.where(small, 1.0 / series[0], beta / ss)
-    v = np.where(small, series[1] / series[2], (ss - bs * cos_b) / (bs * ss * ss))
-    return u, v
+    z = s == 0.0
+    u = (beta * r + z) / (s + z)
+    v_series = (_V_SERIES[2] * b2 + _V_SERIES[1]) * b2 + _V_SERIES[0]
+    v = np.where(small, v_series, (s - beta * c) * r / (beta * q + small))
+    r2 = r * r
+    k_r2 = k / r2
+    k_r4 = k_r2 / r2
+    u_cos = u * cos_b
+    beta_s2 = 2.0 * beta * s
+    return (
+        k_r2 * u_cos,
+        -0.5 * k_r2 * beta_s2,
+        (k_r4 * u_cos * (v * cos_b - 3.0))[:, None],
+        (k_r4 * (beta_s2 - c - u * r))[:, None],
+        (k_r4 * (q + beta_s2 * c))[:, None],
+    )
+
+
+_ONES3 = np.ones(3)
+_TRACE9 = np.eye(3).ravel()  # vec(e eᵀ) · _TRACE9 = |e|²
+# v's series in β²: 1/3 + 7β²/90 + 31β⁴/2520 (the next term, 127β⁶/75600, is below 2e-15)
+_V_SERIES = (1.0 / 3.0, 7.0 / 90.0, 31.0 / 2520.0)

@@ -16,6 +16,7 @@ The stretch before clip 1 and the tail after c_N hang free.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -40,6 +41,7 @@ __all__ = ["Reaction", "ShapeEstimate", "ShapeRequestError", "TcpHold", "estimat
 Solver = Literal["fast", "euler"]
 _QUAT_NORM_TOL = 1e-3
 _STRETCH_TOL_M = 5e-3  # the TCP holds the cable within ±8 mm (pad height): taut within 5 mm
+_INDEX_TYPES = (int, np.integer)
 
 
 @dataclass(frozen=True)
@@ -124,7 +126,7 @@ def estimate_shape(
     grip = [k for k, h in enumerate(holds) if h.kind == "gripper"]
     return ShapeEstimate(
         nodes_m=nodes,
-        max_bending_strain=max_bending_strain(model, nodes),
+        max_bending_strain=max_bending_strain(model, nodes, result.bend_angles_rad),
         clip_reactions=tuple(r for r, h in zip(reactions, holds, strict=True) if h.kind == "clip"),
         gripper_reaction=reactions[grip[0]] if grip else None,
         held_nodes=tuple(int(j) for j in np.flatnonzero(held)),
@@ -161,7 +163,7 @@ def _solve(
 def _check_clipped(scene: Scene, clipped: Sequence[int]) -> list[int]:
     n_clips = len(scene.clips)
     clips = list(clipped)
-    if any(isinstance(c, bool) or not isinstance(c, int | np.integer) for c in clips):
+    if any(isinstance(c, bool) or not isinstance(c, _INDEX_TYPES) for c in clips):
         raise ShapeRequestError(f"clipped must be clip indices (integers), got {clips}")
     clips = [int(c) for c in clips]
     bad = [c for c in clips if not 0 <= c < n_clips]
@@ -201,8 +203,6 @@ def _holds(scene: Scene, clips: list[int], tcp: TcpHold | None) -> tuple[Hold, .
     position, axis, s_bar = _check_tcp(tcp)
     n_clips = len(scene.clips)
     last = max(c for c in clips if c < n_clips - 1)
-    p_last = np.array(scene.clips[last].position_m)
-    p_end = np.array(scene.clips[-1].position_m)
     remaining = arcs[-1] - arcs[last] - s_bar
     if remaining <= 0:
         raise ShapeRequestError(
@@ -210,14 +210,15 @@ def _holds(scene: Scene, clips: list[int], tcp: TcpHold | None) -> tuple[Hold, .
             f"{(arcs[-1] - arcs[last]) * 1e3:.1f} mm of cable lie between clip {last + 1} and "
             f"clip {n_clips}"
         )
-    gap = float(np.linalg.norm(position - p_last))
+    tcp_m = position.tolist()
+    gap = math.dist(tcp_m, scene.clips[last].position_m)
     if gap > s_bar + _STRETCH_TOL_M:
         raise ShapeRequestError(
             f"the TCP is {gap * 1e3:.1f} mm from clip {last + 1} but s̄ = {s_bar * 1e3:.1f} mm of "
             f"cable lies between them: the cable would have to stretch "
             f"{(gap - s_bar) * 1e3:.1f} mm"
         )
-    gap = float(np.linalg.norm(p_end - position))
+    gap = math.dist(scene.clips[-1].position_m, tcp_m)
     if gap > remaining + _STRETCH_TOL_M:
         raise ShapeRequestError(
             f"the TCP is {gap * 1e3:.1f} mm from clip {n_clips} but only "
@@ -244,9 +245,10 @@ def _check_tcp(tcp: TcpHold) -> tuple[F64Array, F64Array, float]:
             f"TCP position must be (3,) and orientation (4,), got {position.shape} and {quat.shape}"
         )
     s_bar = float(tcp.arc_from_last_clip_m)
-    if not (np.all(np.isfinite(position)) and np.all(np.isfinite(quat)) and np.isfinite(s_bar)):
+    q = quat.tolist()
+    if not all(math.isfinite(v) for v in (*position.tolist(), *q, s_bar)):
         raise ShapeRequestError("the TCP pose or s̄ contains NaN or infinity")
-    norm = float(np.linalg.norm(quat))
+    norm = math.sqrt(math.fsum(v * v for v in q))
     if abs(norm - 1.0) > _QUAT_NORM_TOL:
         raise ShapeRequestError(f"the TCP orientation must be a unit quaternion, |q| = {norm:.6g}")
     if s_bar <= 0:
@@ -256,19 +258,19 @@ def _check_tcp(tcp: TcpHold) -> tuple[F64Array, F64Array, float]:
 
 def _check_spans(holds: tuple[Hold, ...], layout: NodeLayout) -> None:
     """Between consecutive holds the free cable must reach from one held end to the next."""
-    links = layout.held_link
+    links = np.array(layout.held_link)
     arcs = layout.node_arcs_m
-    for k in range(len(holds) - 1):
-        end = layout.held_positions_m[k, 1]
-        start = layout.held_positions_m[k + 1, 0]
-        free = arcs[links[k + 1]] - arcs[links[k] + 1]
-        gap = float(np.linalg.norm(start - end))
-        if gap > free + _STRETCH_TOL_M:
-            raise ShapeRequestError(
-                f"between {holds[k].label} and {holds[k + 1].label} the held ends are "
-                f"{gap * 1e3:.1f} mm apart with only {free * 1e3:.1f} mm of free cable: the "
-                f"cable would have to stretch {(gap - free) * 1e3:.1f} mm"
-            )
+    ends = layout.held_positions_m
+    gaps = np.sqrt(np.square(ends[1:, 0] - ends[:-1, 1]).sum(axis=1))
+    free = arcs[links[1:]] - arcs[links[:-1] + 1]
+    too_far = np.flatnonzero(gaps > free + _STRETCH_TOL_M)
+    if too_far.size:
+        k = int(too_far[0])
+        raise ShapeRequestError(
+            f"between {holds[k].label} and {holds[k + 1].label} the held ends are "
+            f"{gaps[k] * 1e3:.1f} mm apart with only {free[k] * 1e3:.1f} mm of free cable: the "
+            f"cable would have to stretch {(gaps[k] - free[k]) * 1e3:.1f} mm"
+        )
 
 
 def _warm_start(
@@ -284,13 +286,13 @@ def _warm_start(
     prev = np.asarray(previous_m, dtype=np.float64)
     if prev.ndim != 2 or prev.shape[1] != 3 or prev.shape[0] < 2:
         raise ShapeRequestError(f"warm start must be (k >= 2, 3) node positions, got {prev.shape}")
-    if not np.all(np.isfinite(prev)):
+    if not np.isfinite(prev).all():
         raise ShapeRequestError("warm start contains NaN or infinity")
     if arcs_m is not None:
         chord = np.asarray(arcs_m, dtype=np.float64)
-        if chord.shape != (len(prev),) or not np.all(np.isfinite(chord)):
+        if chord.shape != (len(prev),) or not np.isfinite(chord).all():
             raise ShapeRequestError(f"warm start arcs must be finite, shape ({len(prev)},)")
-        if np.any(np.diff(chord) <= 0):
+        if (chord[1:] <= chord[:-1]).any():
             raise ShapeRequestError("warm start arcs must increase strictly")
     else:
         chord = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(prev, axis=0), axis=1))))
@@ -298,8 +300,13 @@ def _warm_start(
             raise ShapeRequestError("warm start nodes all coincide")
         chord *= cable_length_m / chord[-1]
     sigma = layout.node_arcs_m
-    nodes = np.column_stack([np.interp(sigma, chord, prev[:, i]) for i in range(3)])
+    nodes = np.empty((len(sigma), 3))
+    for i in range(3):
+        nodes[:, i] = np.interp(sigma, chord, prev[:, i])
     held = layout.held_mask()
-    shift = layout.place_held(nodes)[held] - nodes[held]
-    nodes += np.column_stack([np.interp(sigma, sigma[held], shift[:, i]) for i in range(3)])
-    return layout.place_held(nodes)
+    placed = layout.place_held(nodes)
+    shift = placed[held] - nodes[held]
+    for i in range(3):
+        nodes[:, i] += np.interp(sigma, sigma[held], shift[:, i])
+    nodes[held] = placed[held]
+    return nodes

@@ -20,10 +20,11 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from services.shape_estimator.errors import ShapeRequestError
 from services.shape_estimator.model import BoolArray
@@ -44,11 +45,27 @@ class Hold:
 
 @dataclass(frozen=True)
 class NodeLayout:
-    """Node arc lengths and the link each hold fixes."""
+    """Node arc lengths and the link each hold fixes (the masks are read-only)."""
 
     node_arcs_m: F64Array  # (n + 1,) σ_j, from 0 to l_T
     held_link: tuple[int, ...]  # per hold (in arc order): the link j whose nodes j, j + 1 it fixes
     held_positions_m: F64Array  # (holds, 2, 3): p + (σ − s)·u for the two nodes
+    _links: npt.NDArray[np.intp] = field(init=False, repr=False, compare=False)
+    _held: BoolArray = field(init=False, repr=False, compare=False)
+    _held_links: BoolArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        links = np.array(self.held_link, dtype=np.intp)
+        held = np.zeros(len(self.node_arcs_m), dtype=bool)
+        held[links] = True
+        held[links + 1] = True
+        held_links = np.zeros(len(self.node_arcs_m) - 1, dtype=bool)
+        held_links[links] = True
+        for array in (links, held, held_links):
+            array.flags.writeable = False
+        object.__setattr__(self, "_links", links)
+        object.__setattr__(self, "_held", held)
+        object.__setattr__(self, "_held_links", held_links)
 
     @property
     def n_links(self) -> int:
@@ -57,24 +74,17 @@ class NodeLayout:
 
     def held_mask(self) -> BoolArray:
         """(n + 1,) True at every held node."""
-        mask = np.zeros(len(self.node_arcs_m), dtype=bool)
-        links = np.asarray(self.held_link, dtype=np.intp)
-        mask[links] = True
-        mask[links + 1] = True
-        return mask
+        return self._held
 
     def held_links_mask(self) -> BoolArray:
         """(n,) True at every held link."""
-        mask = np.zeros(self.n_links, dtype=bool)
-        mask[np.asarray(self.held_link, dtype=np.intp)] = True
-        return mask
+        return self._held_links
 
     def place_held(self, nodes_m: F64Array) -> F64Array:
         """A copy of `nodes_m` (n + 1, 3) with every held node at its fixed position."""
         out = np.array(nodes_m, dtype=np.float64, copy=True)
-        links = np.asarray(self.held_link, dtype=np.intp)
-        out[links] = self.held_positions_m[:, 0]
-        out[links + 1] = self.held_positions_m[:, 1]
+        out[self._links] = self.held_positions_m[:, 0]
+        out[self._links + 1] = self.held_positions_m[:, 1]
         return out
 
 
@@ -125,11 +135,11 @@ def layout_nodes(holds: tuple[Hold, ...], cable_length_m: float, n_links: int) -
         start.append(lo[k] if k < len(holds) else cable_length_m)
         step.append(0.0)
         count.append(1)
-    first = np.repeat(np.cumsum([0, *count[:-1]]), count)
-    local = np.arange(n_links + 1) - first
-    node_arcs = local * np.repeat(step, count) + np.repeat(start, count)
+    first = [0, *itertools.accumulate(count[:-1])]
+    per_node = np.repeat(np.array((first, step, start)), count, axis=1)  # (3, n + 1)
+    node_arcs = (np.arange(n_links + 1) - per_node[0]) * per_node[1] + per_node[2]
     held_link = tuple(k + c for k, c in enumerate(itertools.accumulate(counts[:-1])))
-    ends = np.array([lo, hi]).T - np.array(arcs)[:, None]  # (holds, 2) σ − s
+    ends = np.array([[a - s, b - s] for a, b, s in zip(lo, hi, arcs, strict=True)])  # σ − s
     points = np.array([h.point_m for h in holds])
     axes = np.array([h.axis for h in holds])
     positions = points[:, None, :] + ends[:, :, None] * axes[:, None, :]

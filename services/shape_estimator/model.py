@@ -64,7 +64,7 @@ class CableModel:
         for name, (array, want) in shapes.items():
             if array.shape != (want,):
                 raise ValueError(f"{name} must have shape ({want},), got {array.shape}")
-        if np.any(self.rest_lengths_m <= 0) or np.any(self.masses_kg <= 0):
+        if (self.rest_lengths_m <= 0).any() or (self.masses_kg <= 0).any():
             raise ValueError("rest lengths and masses must be positive")
         object.__setattr__(self, "_weights", self.masses_kg * self.gravity_m_s2)
 
@@ -90,8 +90,8 @@ class CableModel:
         clamp of a beam, which keeps the clamp second-order accurate).
         """
         arcs = np.asarray(node_arcs_m, dtype=np.float64)
-        rest = np.diff(arcs)
-        if np.any(rest <= 0):
+        rest = arcs[1:] - arcs[:-1]
+        if (rest <= 0).any():
             raise ValueError("node arcs must increase strictly")
         held = np.zeros(len(rest), dtype=bool) if held_links is None else held_links
         if held.shape != rest.shape:
@@ -361,8 +361,9 @@ _OFF_COLS = np.array([4, 5, 3, 5, 3, 4, 3, 4, 5])
 class SolveResult:
     """A solver's rest shape: nodes (n + 1, 3) in m, work done, final free-node force residual.
 
-    `gradient_n` is ∇U (n + 1, 3) in N at `nodes_m`, held nodes included, when the solver
-    evaluated it there (the reactions need it).
+    `gradient_n` is ∇U (n + 1, 3) in N at `nodes_m`, held nodes included, and
+    `bend_angles_rad` β (n − 1,) there, when the solver evaluated them (the reactions and the
+    peak strain need them).
     """
 
     nodes_m: F64Array
@@ -370,6 +371,7 @@ class SolveResult:
     residual_n: float
     converged: bool
     gradient_n: F64Array | None = None
+    bend_angles_rad: F64Array | None = None
 
 
 def free_residual_n(gradient: F64Array, held: BoolArray) -> float:

@@ -33,12 +33,14 @@ same algorithm on the model's element Hessians, the oracle this solver is tested
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
 from scipy.linalg.lapack import dpbsv
 
 from services.shape_estimator.banded import BANDS, BandedEnergy, Evaluation
-from services.shape_estimator.model import BoolArray, CableModel, SolveResult, free_residual_n
+from services.shape_estimator.model import BoolArray, CableModel, SolveResult
 from shared.arrays import F64Array
 
 FORCE_TOL_N = 1e-5
@@ -61,48 +63,56 @@ def solve_newton(
     """Rest shape from `start_m` (n + 1, 3) with the `held` (n + 1,) nodes where they are."""
     x = np.array(start_m, dtype=np.float64, copy=True)
     kernel = BandedEnergy(model, held)
-    free_dof = ~np.repeat(held, 3)
     state = kernel.evaluate(x)
     rounding = 1e-12 * model.energy_scale(x, state.energy_j)
     shift = 0.0
     escapes = _MAX_ESCAPES
-    residual = np.inf
+    residual = math.inf
     for iteration in range(1, max_iterations + 1):
         grad = state.gradient_n
         grad[held] = 0.0
-        residual = float(np.sqrt(np.max(np.einsum("ij,ij->i", grad, grad))))
+        residual = _largest_norm(grad)
         rhs = -grad.ravel()
         exact = state.band
         delta_flat = _cholesky_solve(exact, rhs)
         exact_ok = delta_flat is not None
         if delta_flat is None and residual < _SADDLE_RESIDUAL * force_tol_n and escapes:
-            escape = _escape_saddle(kernel, x, state.energy_j, exact, free_dof)
+            escape = _escape_saddle(kernel, x, state.energy_j, exact, ~np.repeat(held, 3))
             if escape is not None:  # a saddle (e.g. a planar bow that can fall sideways)
                 x = escape
                 state = kernel.evaluate(x)
                 escapes -= 1
                 continue
         if delta_flat is None:  # indefinite: H + τI, τ barely above −λ_min
-            shifted = _solve_shifted(exact, rhs, free_dof, shift)
+            shifted = _solve_shifted(exact, rhs, ~np.repeat(held, 3), shift)
             if shifted is None:  # not even a huge shift helps: NaN or a broken model
                 return SolveResult(x, iteration, residual, False)
             delta_flat, shift = shifted
         delta = delta_flat.reshape(x.shape)
-        step = float(np.sqrt(np.max(np.einsum("ij,ij->i", delta, delta))))
+        step = _largest_norm(delta)
         if step < step_tol_m and (exact_ok or not escapes):
             result = x + delta
-            after = model.gradient(result)
-            final = free_residual_n(after, held)
+            after, angles = kernel.gradient_and_angles(result)
+            final = _largest_norm(after * kernel.free)
             if final < force_tol_n:
-                return SolveResult(result, iteration, final, True, gradient_n=after)
+                return SolveResult(result, iteration, final, True, after, angles)
         if step > max_step_m:
             delta *= max_step_m / step
         if exact_ok and residual < _QUADRATIC_RESIDUAL_N:  # H definite, close: the full step
             x = x + delta
             state = kernel.evaluate(x)
             continue
-        x, state = _line_search(kernel, x, state.energy_j, grad, delta, rounding)
+        slope = float(grad.ravel() @ delta.ravel())  # ∇U·Δ of the (possibly shortened) step
+        x, state = _line_search(kernel, x, state.energy_j, slope, delta, rounding)
     return SolveResult(x, max_iterations, residual, False)
+
+
+def _largest_norm(rows: F64Array) -> float:
+    """max_j |rows_j| of an (k, 3) array."""
+    return math.sqrt(float(np.maximum.reduce(np.dot(rows * rows, _ONES3))))
+
+
+_ONES3 = np.ones(3)
 
 
 def _escape_saddle(
@@ -186,15 +196,17 @@ def _line_search(
     kernel: BandedEnergy,
     x: F64Array,
     energy: float,
-    grad: F64Array,
+    slope: float,
     delta: F64Array,
     rounding: float,
 ) -> tuple[F64Array, Evaluation]:
-    """Backtracking: the first α = 1, ½, … with U(x + αΔ) ≤ U(x) + 1e-4 α ∇U·Δ; new x, state."""
-    slope = float(np.sum(grad * delta))
+    """Backtracking: the first α = 1, ½, … with U(x + αΔ) ≤ U(x) + 1e-4 α ∇U·Δ; new x, state.
+
+    `slope` is ∇U·Δ.
+    """
     alpha = 1.0
     for _ in range(30):
-        trial = x + alpha * delta
+        trial = x + delta if alpha == 1.0 else x + alpha * delta
         state = kernel.evaluate(trial)
         if state.energy_j <= energy + 1e-4 * alpha * slope or -slope <= rounding:
             return trial, state

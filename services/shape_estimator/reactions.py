@@ -41,17 +41,32 @@ def hold_reactions(
     r = grad[pair]  # (holds, 2, 3)
     lever = nodes_m[pair] - np.array([h.point_m for h in holds])[:, None, :]
     force = r.sum(axis=1)
-    # Σ lever × r, the cross product written out (np.cross is slow on small arrays)
-    moment = (lever[..., _NEXT] * r[..., _PREV] - lever[..., _PREV] * r[..., _NEXT]).sum(axis=1)
+    # Σ lever × r = ε : Σ lever ⊗ r, ε the Levi-Civita symbol
+    moment = (lever[..., :, None] * r[..., None, :]).sum(axis=1).reshape(-1, 9) @ _LEVI_CIVITA
     return tuple(Reaction(force_n=f, moment_nm=m) for f, m in zip(force, moment, strict=True))
 
 
 _PAIR = np.array([0, 1])  # a hold's two nodes j, j + 1
-_NEXT = np.array([1, 2, 0])  # (a × b)_i = a_{i+1} b_{i+2} − a_{i+2} b_{i+1}
-_PREV = np.array([2, 0, 1])
 
 
-def max_bending_strain(model: CableModel, nodes_m: F64Array) -> float:
-    """max over inner nodes of κ_j · r_outer, κ_j = β_j / l̄_j (l̄_j = l0 for uniform links)."""
-    kappa = model.bend_angles(nodes_m) / model.bend_lengths_m
-    return float(np.max(kappa) * model.outer_radius_m)
+def _levi_civita() -> F64Array:
+    """ε_ijk as a (9, 3) map from vec(a ⊗ b) (index 3j + k) to (a × b)_i."""
+    eps = np.zeros((3, 3, 3))
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        eps[j, k, i], eps[k, j, i] = 1.0, -1.0
+    return eps.reshape(9, 3)
+
+
+_LEVI_CIVITA = _levi_civita()
+
+
+def max_bending_strain(
+    model: CableModel, nodes_m: F64Array, bend_angles_rad: F64Array | None = None
+) -> float:
+    """max over inner nodes of κ_j · r_outer, κ_j = β_j / l̄_j (l̄_j = l0 for uniform links).
+
+    `bend_angles_rad` are the β_j (n − 1,) at `nodes_m` if already known (a solver's last
+    evaluation).
+    """
+    beta = model.bend_angles(nodes_m) if bend_angles_rad is None else bend_angles_rad
+    return float(np.maximum.reduce(beta / model.bend_lengths_m) * model.outer_radius_m)

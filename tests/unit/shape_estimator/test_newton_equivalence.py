@@ -111,9 +111,13 @@ def test_fast_newton_matches_the_reference_on_the_raised_gripper() -> None:
     assert fast.iterations == ref.iterations
     assert np.max(np.linalg.norm(fast.nodes_m - ref.nodes_m, axis=1)) <= SAME_ANSWER_M
     assert fast.gradient_n is not None  # the reactions reuse it: it is ∇U at the result
-    np.testing.assert_allclose(
-        fast.gradient_n, CableModel.from_node_arcs(sc.cable, *_arcs(sc, tcp)).gradient(fast.nodes_m)
-    )
+    model = CableModel.from_node_arcs(sc.cable, *_arcs(sc, tcp))
+    expected = model.gradient(fast.nodes_m)
+    # the free nodes' forces are rounding at rest: agree to that of the largest entry
+    rounding_n = 1e-12 * np.abs(expected).max()
+    np.testing.assert_allclose(fast.gradient_n, expected, rtol=1e-12, atol=rounding_n)
+    assert fast.bend_angles_rad is not None  # the peak strain reuses them
+    np.testing.assert_allclose(fast.bend_angles_rad, model.bend_angles(fast.nodes_m), rtol=1e-12)
 
 
 def _arcs(sc: Scene, tcp: TcpHold) -> tuple[np.ndarray, np.ndarray]:
