@@ -1,6 +1,7 @@
 """Shape-estimator speed: the fast (Newton) solver against the paper's explicit-Euler baseline.
 
-Run: .venv/bin/python benchmarks/shape_estimator.py [--repeats N] [--euler-repeats N] [--json OUT]
+Run: .venv/bin/python benchmarks/shape_estimator.py [--repeats N] [--euler-repeats N]
+     [--baseline REV] [--json OUT]
 
 The four scenes of the solver-agreement tests, on the paper's hose (0.73 m, 18 g, 8/6 mm,
 E = 1e9 Pa): two clips; three clips with the middle one 4 cm to the side; four clips 20 cm
@@ -17,14 +18,15 @@ runs fewer repeats (it takes seconds; one per scene at n = 200); the table says 
 
 Today's code is measured in the same process as the baseline of every threshold: "ref" is
 the reference Newton solver (newton_reference.py, the solver before the fused kernel) on the
-same inputs, and "warm ref" the same warm request with it (`reference_estimate`: the steps
-of `estimate_shape` with the reference solver, the reactions recomputing ∇U as before). Each
-repeat calls the new code and its baseline back to back, so both see the same load; "×" is
-baseline / new; "ref gap" the largest node distance between them. Targets: n = 19 fast ≤ 2 ms
-and ≥ 100× faster than Euler; n = 200 fast ≤ 20 ms; cost about linear in n; the warm in-loop
-request at n = 19 ≤ 1 ms (docs/estimator-speed.md). "warm cpu" is that request's median CPU
-time of this thread (time.thread_time), which preemption on a busy machine does not
-inflate; it is reported beside the wall-clock median, the figure the target is set on.
+same inputs, and "warm base" the same warm request made by `estimate_shape` as it is at the
+git revision `--baseline` (default main; benchmarks/baseline.py imports that revision beside
+this one). Each repeat calls the new code and its baseline back to back, so both see the same
+load; "×" is baseline / new; "ref gap" the largest node distance between them. Targets:
+n = 19 fast ≤ 2 ms and ≥ 100× faster than Euler; n = 200 fast ≤ 20 ms; cost about linear in
+n; the warm in-loop request at n = 19 ≤ 1 ms (docs/estimator-speed.md). "warm cpu" is that
+request's median CPU time of this thread (time.thread_time), which preemption on a busy
+machine does not inflate; it is reported beside the wall-clock median, the figure the target
+is set on.
 """
 
 from __future__ import annotations
@@ -33,10 +35,12 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -49,9 +53,12 @@ from services.shape_estimator.initial_guess import initial_nodes
 from services.shape_estimator.model import BoolArray, CableModel, SolveResult
 from services.shape_estimator.newton import solve_newton
 from services.shape_estimator.newton_reference import solve_newton_reference
-from services.shape_estimator.reactions import hold_reactions, max_bending_strain
 from shared.params import ShapeParams
 from shared.scene import Scene, parse_scene
+
+if not __package__:  # run as a script: the repository, not benchmarks/, makes `benchmarks`
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from benchmarks.baseline import BaselineError, baseline_module
 
 LINKS = (19, 50, 200)
 DENSITY_KG_M = 0.018 / 0.73
@@ -149,57 +156,11 @@ def problem(scene: Scene, clipped: list[int], tcp: TcpHold | None, params: Shape
     return Problem(model, layout.held_mask(), start)
 
 
-def reference_estimate(
-    scene: Scene,
-    clipped: list[int],
-    tcp: TcpHold | None,
-    params: ShapeParams,
-    warm_start_m: np.ndarray | None = None,
-    warm_start_arcs_m: np.ndarray | None = None,
-) -> ShapeEstimate:
-    """`estimate_shape` (fast solver) with the reference Newton: today's request, the baseline."""
-    clips = estimate_module._check_clipped(scene, clipped)
-    holds = estimate_module._holds(scene, clips, tcp)
-    layout = layout_nodes(holds, scene.cable.length_m, params.n_links)
-    estimate_module._check_spans(holds, layout)
-    model = CableModel.from_node_arcs(
-        scene.cable,
-        layout.node_arcs_m,
-        layout.held_links_mask(),
-        damping_n_s_per_m=params.damping_n_s_per_m,
-    )
-    held = layout.held_mask()
-    if warm_start_m is None:
-        start = initial_nodes(holds, layout, scene.cable.length_m, params.spline_points)
-    else:
-        start = estimate_module._warm_start(
-            warm_start_m, warm_start_arcs_m, layout, scene.cable.length_m
-        )
-    result = solve_newton_reference(model, start, held)
-    if not result.converged:
-        raise SystemExit("the reference solver did not converge")
-    nodes = result.nodes_m
-    reactions = hold_reactions(model, nodes, layout, holds)  # recomputes ∇U, as before
-    grip = [k for k, h in enumerate(holds) if h.kind == "gripper"]
-    return ShapeEstimate(
-        nodes_m=nodes,
-        max_bending_strain=max_bending_strain(model, nodes),
-        clip_reactions=tuple(r for r, h in zip(reactions, holds, strict=True) if h.kind == "clip"),
-        gripper_reaction=reactions[grip[0]] if grip else None,
-        held_nodes=tuple(int(j) for j in np.flatnonzero(held)),
-        solver="fast",
-        iterations=result.iterations,
-        residual_n=result.residual_n,
-        converged=result.converged,
-        node_arcs_m=layout.node_arcs_m,
-    )
-
-
 def _gap_m(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.linalg.norm(a - b, axis=1)))
 
 
-def row(n_links: int, repeats: int, euler_repeats: int) -> dict[str, float]:
+def row(n_links: int, repeats: int, euler_repeats: int, base: ModuleType) -> dict[str, float]:
     """Timings and agreement for one n over the four scenes."""
     params = ShapeParams(n_links=n_links)
     solve_med: list[float] = []
@@ -252,7 +213,10 @@ def row(n_links: int, repeats: int, euler_repeats: int) -> dict[str, float]:
         )
 
     def warm_ref() -> ShapeEstimate:
-        return reference_estimate(FOUR, [0, 3], RAISED, params, nodes, arcs)
+        estimate: ShapeEstimate = base.estimate_shape(
+            FOUR, [0, 3], RAISED, params, warm_start_m=nodes, warm_start_arcs_m=arcs
+        )
+        return estimate
 
     (warm_med, warm_min, warm_cpu), (warm_ref_med, _, warm_ref_cpu) = paired_ms(
         [warm, warm_ref], repeats, 5
@@ -289,11 +253,18 @@ def main() -> None:
     parser.add_argument(
         "--euler-repeats", type=int, default=3, help="Euler repeats per scene at n = 19 and 50"
     )
+    parser.add_argument(
+        "--baseline", default="main", metavar="REV", help="git revision of today's code"
+    )
     parser.add_argument("--json", type=Path, metavar="OUT", help="also write the figures here")
     args = parser.parse_args()
+    try:
+        base = baseline_module(args.baseline, "services.shape_estimator.estimate")
+    except BaselineError as exc:
+        raise SystemExit(f"--baseline {args.baseline}: {exc}") from None
     print(
         f"{'n':>4} | {'fast ms (min)':>14} | {'worst':>6} | {'ref ms':>7} {'×':>5} | "
-        f"{'full ms':>7} | {'warm ms':>7} {'cpu':>5} | {'warm ref':>8} {'×':>5} | "
+        f"{'full ms':>7} | {'warm ms':>7} {'cpu':>5} | {'warm base':>9} {'×':>5} | "
         f"{'Euler ms':>9} {'(reps)':>6} | {'ratio':>6} | {'max gap mm':>10} | "
         f"{'ref gap m':>9} | {'Newton it.':>10} | {'Euler steps':>11}"
     )
@@ -301,13 +272,13 @@ def main() -> None:
     rows = []
     for n in LINKS:
         euler_repeats = args.euler_repeats if n < 200 else 1  # n = 200: one run per scene
-        r = row(n, args.repeats, euler_repeats)
+        r = row(n, args.repeats, euler_repeats, base)
         rows.append(r)
         print(
             f"{n:>4} | {r['fast_ms']:>6.2f} ({r['fast_min_ms']:>5.2f}) | "
             f"{r['fast_worst_ms']:>6.2f} | {r['reference_ms']:>7.2f} "
             f"{r['reference_ms'] / r['fast_ms']:>5.2f} | {r['full_ms']:>7.2f} | "
-            f"{r['warm_ms']:>7.2f} {r['warm_cpu_ms']:>5.2f} | {r['warm_reference_ms']:>8.2f} "
+            f"{r['warm_ms']:>7.2f} {r['warm_cpu_ms']:>5.2f} | {r['warm_reference_ms']:>9.2f} "
             f"{r['warm_reference_ms'] / r['warm_ms']:>5.2f} | {r['euler_ms']:>9.0f} "
             f"{f'({euler_repeats})':>6} | {r['ratio']:>6.0f} | {r['gap_mm']:>10.2e} | "
             f"{r['reference_gap_m']:>9.1e} | {r['iterations']:>10.0f} | {r['steps']:>11.0f}"
@@ -317,7 +288,7 @@ def main() -> None:
         "of each scene's median (min in brackets); worst: slowest scene; ref: the reference "
         "Newton (today's solver) on the same inputs, × = ref / fast; full: the whole "
         "estimate_shape call, cold; warm: the whole call for the gripper scene warm-started "
-        "after a 1 cm slide (cpu: its CPU time), warm ref: the same with the reference solver; "
+        f"after a 1 cm slide (cpu: its CPU time), warm base: the same at {args.baseline}; "
         "ratio = Euler / "
         "fast; gap: largest node distance between the two rest shapes (ref gap: fast vs ref)"
     )
@@ -363,7 +334,10 @@ def main() -> None:
         ),
     ]
     print()
-    print("thresholds (baseline: today's solver in this process; × = baseline / new)")
+    print(
+        f"thresholds (baseline: today's code in this process, {args.baseline} for the warm "
+        "request, the reference solver for the solve; × = baseline / new)"
+    )
     for t in limits:
         print(
             f"  {t['name']:<36} {t['value']:>9.3f}  limit {t['limit']:>6.1f}  "
@@ -371,7 +345,12 @@ def main() -> None:
             f"× {t['ratio_to_baseline']:.2f}"
         )
     if args.json is not None:
-        figures = {"repeats": args.repeats, "rows": rows, "sequence": sequences}
+        figures = {
+            "repeats": args.repeats,
+            "baseline": args.baseline,
+            "rows": rows,
+            "sequence": sequences,
+        }
         write_json(args.json, {**figures, "thresholds": limits})
 
 
