@@ -102,6 +102,7 @@ def example_messages(rng: np.random.Generator) -> list[Message]:
             orientations_wxyz=quats,
             speed_limit_m_s=0.15,
             data_stamp_ns=99,
+            tactile_seq=12,
         ),
         MotionOutcome(
             command_id=4,

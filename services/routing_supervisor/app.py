@@ -235,6 +235,7 @@ class Supervisor:
         self.trace_p: list[F64Array] = []
         self.trace_q: list[F64Array] = []
         self.tracing = False
+        self.sensed: TactileFrame | None = None  # a reading no motion has acted on yet
 
     # ------------------------------------------------------------------ plumbing
     def goto(self, state: RoutingState, detail: str = "") -> None:
@@ -543,12 +544,14 @@ class Supervisor:
                 np.diff(np.vstack([state.tcp.position_m, positions]), axis=0), axis=1
             ).sum()
         )
+        sensed, self.sensed = self.sensed, None
         req = MotionRequest(
             motion_id=self.command_id,
             positions_m=positions,
             orientations_wxyz=quats,
             speed_limit_m_s=speed_m_s,
             data_stamp_ns=state.stamp_ns,
+            tactile_seq=None if sensed is None else sensed.seq,
         )
         timeout = length / speed_m_s + 2.0 + self.s.motion_timeout_margin_s
         await self.command("motion", req, timeout)
@@ -721,6 +724,7 @@ class Supervisor:
         r = Route(start=start, scene=scene, clipped=[0, len(scene.clips) - 1])
         self.route = r
         self.pending_abort = None
+        self.sensed = None
         self.trace_p.clear()
         self.trace_q.clear()
         self.tracing = True
@@ -869,6 +873,7 @@ class Supervisor:
             await self.at_d(r, keep=r.near_solid)
             await self.move([compensate_q(tcp, local.q_m)], speed, "align q")
             frame = await self.new_frames(2)
+            self.sensed = frame
             local = await asyncio.to_thread(
                 estimate_local_shape, frame.forces_n, r.opening_d_m, self._felt(r, touch)
             )
@@ -891,6 +896,7 @@ class Supervisor:
         self.goto(S.SENSING, "fingers kept at D" if kept else "")
         await self.at_d(r, keep=kept)
         frame = await self.new_frames(2)
+        self.sensed = frame
         local = await asyncio.to_thread(
             estimate_local_shape, frame.forces_n, r.opening_d_m, self._felt(r, touch)
         )

@@ -39,6 +39,12 @@ class MotionRequest(Message):
     orientations_wxyz: QuaternionPath
     speed_limit_m_s: float = Field(gt=0)
     data_stamp_ns: int = Field(ge=0, description="age of the newest data the path came from")
+    tactile_seq: int | None = Field(
+        None,
+        ge=0,
+        description="seq of the TactileFrame whose reading this is the first motion to act on "
+        "(a step or an alignment); None when no reading led to it",
+    )
 
     @model_validator(mode="after")
     def _lengths(self) -> MotionRequest:
