@@ -54,6 +54,7 @@ SIM_DEVICES = "sim_devices"  # the simulated cell's fake devices (hardware drive
 SIM = "sim"  # the key segment of the simulated cell's ground truth and driver links
 RECORDER = "recorder"
 OPERATOR = "operator"
+BENCH = "bench"  # the key segment of benchmarks' probes (benchmarks/ only, no service)
 
 SERVICES = (
     TACTILE_GATEWAY,
@@ -399,6 +400,11 @@ def alive_all(cell: str) -> str:
 def everything(cell: str) -> str:
     """Key expression matching every key of a cell."""
     return f"{cell_root(cell)}/**"
+
+
+def bench(cell: str, probe: str) -> str:
+    """A benchmark's probe key, `cableroute/<cell>/bench/<probe>`: raw bytes, no message."""
+    return f"{cell_root(cell)}/{BENCH}/{check_name('probe', probe)}"
 
 
 def sim_root(cell: str) -> str:
