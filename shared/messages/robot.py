@@ -44,7 +44,8 @@ class MotionRequest(Message):
         None,
         ge=0,
         description="seq of the TactileFrame whose reading this is the first motion to act on "
-        "(a step or an alignment); None when no reading led to it",
+        "(an alignment, a step, a final slide or the first clipping move); None when no "
+        "reading led to it",
     )
 
     @model_validator(mode="after")
