@@ -21,8 +21,9 @@ the fingers to move, not for data or computing.
 Beside it, in the same run and under the same load: the bare Zenoh round trip, raw bytes put
 from this process, echoed by a child process from its subscriber callback, received in this
 process's callback (no asyncio, no codec on either side), one every `--ping-period-s` while
-the routes run. A step crosses the router eight times (frame in, two requests and replies,
-the motion out, the outcome back is not counted), so four round trips are its transport floor.
+the routes run. A step is six messages through the router (the frame, the shape and plan
+requests and their replies, the motion request; the outcome is stamped before it is sent), so
+three round trips are its transport floor.
 
 The stages of a step (medians) come from the stamps of what the services publish meanwhile:
 the estimator republishes each request on receipt (`shape_estimator/estimate/in`) and each
