@@ -20,9 +20,11 @@ IMPURE_PACKAGES = {"commands", "sim_cell", "drivers"}
 PURE_SHARED = {
     "shared/abort_reasons.py",
     "shared/curve.py",
+    "shared/footprint.py",
     "shared/ordering.py",
     "shared/polyline.py",
     "shared/rotations.py",
+    "shared/route_phases.py",
     "shared/tactile_layout.py",
     "shared/errors.py",
 }
@@ -32,6 +34,7 @@ PURE_COMMANDS = {
     "services/commands/scene_draw.py",
     "services/commands/scene_generator.py",
     "services/commands/scene_shapes.py",
+    "services/commands/video_timing.py",
     "services/commands/workspace_check.py",
 }
 ALLOWED_ROOTS = {"numpy", "scipy", "__future__", "shared", "services"}
@@ -40,10 +43,13 @@ ALLOWED_SHARED = {
     "shared.abort_reasons",
     "shared.arrays",
     "shared.curve",
+    "shared.footprint",
+    "shared.gripper",
     "shared.ordering",
     "shared.polyline",
     "shared.rotations",
     "shared.params",
+    "shared.route_phases",
     "shared.tactile_layout",
     "shared.errors",
     "shared.messages.codes",  # enums only, standard library

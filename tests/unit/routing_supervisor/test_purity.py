@@ -27,7 +27,10 @@ ALLOWED_SHARED = {
     "shared.abort_reasons",
     "shared.arrays",
     "shared.curve",
+    "shared.footprint",
+    "shared.gripper",
     "shared.params",
+    "shared.route_phases",  # pure: the phases of a route's executed path
     "shared.scene",
     "shared.tactile_layout",
     "shared.errors",

@@ -11,7 +11,7 @@ from services.sim_cell.mjcf.cell import CellModel, build_xml
 from services.sim_cell.mjcf.layout import Clamp, make_layout
 from services.sim_cell.world import SimWorld
 from shared import rotations
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import Cable, Scene, parse_scene
 
 PAPER_CABLE: dict[str, Any] = {
