@@ -218,6 +218,10 @@ def row(n_links: int, repeats: int, euler_repeats: int, base: ModuleType) -> dic
         )
         return estimate
 
+    try:
+        warm_ref()
+    except (AttributeError, TypeError) as exc:  # the revision's interface is not this one's
+        raise SystemExit(f"the baseline's estimate_shape takes other arguments: {exc}") from None
     (warm_med, warm_min, warm_cpu), (warm_ref_med, _, warm_ref_cpu) = paired_ms(
         [warm, warm_ref], repeats, 5
     )
