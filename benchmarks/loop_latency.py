@@ -55,7 +55,8 @@ import zenoh
 
 from services.commands.route import route_once
 from shared import keys
-from shared.bus import Subscription, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Subscription
 from shared.launcher import Launcher
 from shared.messages import (
     CableShape,
