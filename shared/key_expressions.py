@@ -28,6 +28,7 @@ SIM = "sim"  # the key segment of the simulated cell's ground truth and driver l
 RECORDER = "recorder"
 VIEWER = "viewer"  # the live Foxglove view (optional: publishes nothing but its health)
 OPERATOR = "operator"
+BENCH = "bench"  # the key segment of benchmarks' probes (benchmarks/ only, no service)
 
 SERVICES = (
     TACTILE_GATEWAY,
@@ -103,6 +104,11 @@ def alive_all(cell: str) -> str:
 def everything(cell: str) -> str:
     """Key expression matching every key of a cell."""
     return f"{cell_root(cell)}/**"
+
+
+def bench(cell: str, probe: str) -> str:
+    """A benchmark's probe key, `cableroute/<cell>/bench/<probe>`: raw bytes, no message."""
+    return f"{cell_root(cell)}/{BENCH}/{check_name('probe', probe)}"
 
 
 def sim_root(cell: str) -> str:

@@ -10,6 +10,7 @@ project writes a key as a literal string.
 from __future__ import annotations
 
 from shared.key_expressions import (
+    BENCH,
     FIELD_PLANNER,
     OPERATOR,
     RECORDER,
@@ -28,6 +29,7 @@ from shared.key_expressions import (
     TopicSpec,
     alive,
     alive_all,
+    bench,
     cell_root,
     check_name,
     everything,
@@ -63,6 +65,7 @@ from shared.messages import (
 )
 
 __all__ = [
+    "BENCH",
     "FIELD_PLANNER",
     "OPERATOR",
     "QUERIES",
@@ -83,6 +86,7 @@ __all__ = [
     "TopicSpec",
     "alive",
     "alive_all",
+    "bench",
     "cell_root",
     "check_name",
     "everything",

@@ -82,14 +82,17 @@ class _Actions:
         force = self.s.past_solid_force_n if keep else self.s.slide_force_n
         await self.link.grip_at(r.opening_d_m, force)
 
-    async def feel(self, r: Route, touch: TouchParams) -> LocalShape:
-        """The local shape from two new tactile frames."""
+    async def feel(self, r: Route, touch: TouchParams, *, steers: bool = False) -> LocalShape:
+        """The local shape from two new tactile frames; `steers`: the next motion acts on it."""
         frame = await self.inputs.new_frames(2)
+        if steers:
+            self.link.sensed = frame  # named in that motion's request (tactile_seq)
         return await asyncio.to_thread(estimate_local_shape, frame.forces_n, r.opening_d_m, touch)
 
     async def sense(self, r: Route, touch: TouchParams) -> LocalShape:
         """α, q, γ, with the limits of the fingers as they are; abort if lost or pinched."""
-        local = await self.feel(r, felt(touch, r.near_solid, self.s.past_solid_force_n))
+        kept = felt(touch, r.near_solid, self.s.past_solid_force_n)
+        local = await self.feel(r, kept, steers=True)
         check_touch(local)
         return local
 

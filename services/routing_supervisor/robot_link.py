@@ -30,6 +30,7 @@ from shared.messages import (
     RobotState,
     RouteSummary,
     StopCommand,
+    TactileFrame,
 )
 from shared.polyline import distance_to_polyline_m
 from shared.route_phases import RoutePhase, phase_starts
@@ -86,6 +87,7 @@ class RobotLink:
         self.tracing = False
         self.grip: tuple[float, float] | None = None  # the last gripper command (m, N)
         self.motion_s = 0.0  # time spent in motions this route
+        self.sensed: TactileFrame | None = None  # a reading no motion has acted on yet
 
     # ------------------------------------------------------------------ per route
     def begin_route(self) -> None:
@@ -97,6 +99,7 @@ class RobotLink:
         self.tracing = True
         self.grip = None
         self.motion_s = 0.0
+        self.sensed = None
 
     def end_route(self) -> None:
         """The route's motions are over: stop recording the path."""
@@ -270,12 +273,14 @@ class RobotLink:
                 np.diff(np.vstack([state.tcp.position_m, positions]), axis=0), axis=1
             ).sum()
         )
+        sensed, self.sensed = self.sensed, None
         req = MotionRequest(
             motion_id=self.command_id,
             positions_m=positions,
             orientations_wxyz=quats,
             speed_limit_m_s=speed_m_s,
             data_stamp_ns=state.stamp_ns,
+            tactile_seq=None if sensed is None else sensed.seq,
         )
         timeout = length / speed_m_s + _MOTION_TIMEOUT_S + self.s.motion_timeout_margin_s
         await self.command("motion", req, timeout)
