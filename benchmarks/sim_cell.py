@@ -107,11 +107,13 @@ def _cpu_s(pid: int) -> float:
 
 async def _gateways_cpu(seconds: float, scene_file: Path) -> list[tuple[str, float]]:
     """CPU share of the sim cell and both gateways, running as services for `seconds`."""
-    from shared.service_table import service
+    from services.commands.packaged import default_graph
 
     names = ("sim_cell", "tactile_gateway", "robot_gateway")
     env = {"CABLEROUTE_SCENE_FILE": str(scene_file)}
-    async with running_cell([service(n) for n in names], cell="bench", extra_env=env) as launcher:
+    async with running_cell(
+        [default_graph().service(n) for n in names], cell="bench", extra_env=env
+    ) as launcher:
         return await _measure(launcher, names, seconds)
 
 

@@ -1,7 +1,7 @@
 """`cableroute up`: the local bring-up of a cell, no Docker, no systemd needed.
 
 Starts a Zenoh router inside this process (mode "router", listening on 127.0.0.1 only),
-then every service of the table as its own process (a client of that router), in order.
+then every service of a graph as its own process (a client of that router), in order.
 With `external_router` it opens no router: the children connect to that endpoint (a router
 run as its own process, `python -m services.router`, or on another host). With
 `command_prefix` every child runs under that command (e.g. `ip netns exec HOST`, a test
@@ -9,7 +9,10 @@ host in a network namespace). Each child gets its own notify socket, exactly lik
 systemd's `Type=notify`: a service counts as up only once it sends READY=1. A crashed
 child is restarted up to its limit within a window; past that the whole cell is stopped.
 On SIGINT/SIGTERM the services stop in reverse order (SIGTERM, then SIGKILL after their
-stop timeout). `RouterProcess` runs the router itself as a child process.
+stop timeout); each runs in a process group of its own, so a terminal's Ctrl-C reaches the
+launcher only, and dies with it (PR_SET_PDEATHSIG). Every change of a child's state
+(starting, up, restarting, exited, stopping, stopped) calls `on_change`, which `cableroute
+up` uses to keep its run-state.
 """
 
 from __future__ import annotations
@@ -22,15 +25,15 @@ import os
 import signal
 import socket
 import sys
-import tempfile
 import time
-from collections.abc import AsyncIterator, Mapping, Sequence
+from collections.abc import AsyncIterator, Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
 import zenoh
 
+from shared.notify_listener import NotifyAddresses, NotifyListener
 from shared.runtime import EXIT_CONFIG, EXIT_FAILURE
 from shared.service_table import ServiceSpec
 from shared.zenoh_config import router_config
@@ -47,15 +50,28 @@ def _die_with_parent() -> None:  # runs in the child between fork and exec
 
 @dataclass
 class Child:
-    """One supervised service process."""
+    """One supervised service process: its state (waiting, starting, up, restarting, exited,
+    stopping, stopped), how often it was started and when (wall clock, s)."""
 
     spec: ServiceSpec
     process: asyncio.subprocess.Process | None = None
-    sock: socket.socket | None = None
-    ready: asyncio.Event = field(default_factory=asyncio.Event)
+    listener: NotifyListener | None = None
     restarts: list[float] = field(default_factory=list)
     stopping: bool = False
     starts: int = 0
+    state: str = "waiting"
+    started_unix_s: float | None = None
+    exit_code: int | None = None
+
+    @property
+    def ready(self) -> bool:
+        """Whether the current process sent READY=1."""
+        return self.listener is not None and self.listener.ready.is_set()
+
+    @property
+    def pid(self) -> int | None:
+        """The current process's pid (None before the first start)."""
+        return None if self.process is None else self.process.pid
 
 
 class LaunchError(RuntimeError):
@@ -82,6 +98,7 @@ class Launcher:
         external_router: str | None = None,
         command_prefix: Sequence[str] = (),
         log_dir: Path | None = None,
+        on_change: Callable[[], None] | None = None,
     ) -> None:
         if (port is None) == (external_router is None):
             raise ValueError("give either a port for the in-process router or external_router")
@@ -105,9 +122,9 @@ class Launcher:
         self.child_env = {name: dict(env) for name, env in (child_env or {}).items()}
         self.children = {s.name: Child(s) for s in self.specs}
         self._router: zenoh.Session | None = None
-        # Abstract notify sockets belong to a network namespace: a child run under a
-        # command prefix (another namespace) gets a socket file in a private directory.
-        self._notify_dir: tempfile.TemporaryDirectory[str] | None = None
+        self._notify = NotifyAddresses(use_files=bool(self.command_prefix))
+        self.on_change = on_change
+        self.state = "starting"  # up, stopping, down
         self._failed: str | None = None
         self.exit_code = 0  # of run(): EXIT_CONFIG when a service refused its settings
         self._wake = asyncio.Event()
@@ -116,49 +133,31 @@ class Launcher:
     def _env(self, child: Child) -> dict[str, str]:
         env = dict(os.environ)
         env.update(self.extra_env)
+        env.update(child.spec.environment)
         env.update(self.child_env.get(child.spec.name, {}))
         env["CABLEROUTE_CELL"] = self.cell
         env["CABLEROUTE_ZENOH_CONNECT"] = f'["{self.endpoint}"]'
-        env["NOTIFY_SOCKET"] = self._notify_address(child)
+        env["NOTIFY_SOCKET"] = self._notify.address(f"{child.spec.name}-{child.starts}")
         env.pop("WATCHDOG_USEC", None)
         env.pop("WATCHDOG_PID", None)
         return env
 
-    def _notify_address(self, child: Child) -> str:
-        name = f"{child.spec.name}-{child.starts}"
-        if not self.command_prefix:
-            return f"@cableroute-{os.getpid()}-{name}"
-        if self._notify_dir is None:
-            self._notify_dir = tempfile.TemporaryDirectory(prefix="cableroute-notify-")
-        return os.path.join(self._notify_dir.name, f"{name}.sock")
-
-    def _listen(self, child: Child, address: str) -> None:
-        sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM | socket.SOCK_CLOEXEC)
-        sock.bind("\0" + address[1:] if address.startswith("@") else address)
-        sock.setblocking(False)
-        child.sock = sock
-        loop = asyncio.get_running_loop()
-
-        def readable() -> None:
-            with contextlib.suppress(BlockingIOError):
-                while True:
-                    data = sock.recv(4096).decode(errors="replace")
-                    if "READY=1" in data.split("\n"):
-                        child.ready.set()
-
-        loop.add_reader(sock.fileno(), readable)
+    def _changed(self, child: Child | None = None, state: str | None = None) -> None:
+        if child is not None and state is not None:
+            child.state = state
+        if self.on_change is not None:
+            self.on_change()
 
     def _close_socket(self, child: Child) -> None:
-        if child.sock is not None:
-            asyncio.get_running_loop().remove_reader(child.sock.fileno())
-            child.sock.close()
-            child.sock = None
+        if child.listener is not None:
+            child.listener.close()
+            child.listener = None
 
     async def _start(self, child: Child) -> None:
-        child.ready.clear()
         env = self._env(child)
         self._close_socket(child)
-        self._listen(child, env["NOTIFY_SOCKET"])
+        child.listener = NotifyListener(env["NOTIFY_SOCKET"])
+        ready_event = child.listener.ready
         child.starts += 1
         with contextlib.ExitStack() as files:
             out: int | IO[bytes] | None = None
@@ -170,25 +169,31 @@ class Launcher:
                 sys.executable,
                 *child.spec.argv,
                 env=env,
+                stdin=asyncio.subprocess.DEVNULL,
                 stdout=out,
                 stderr=out,
                 preexec_fn=_die_with_parent,
+                process_group=0,  # Ctrl-C reaches the launcher only: it stops them in order
             )
+        child.started_unix_s = time.time()
+        child.exit_code = None
+        self._changed(child, "starting")
         log.info("started", extra={"service": child.spec.name, "pid": child.process.pid})
-        ready = asyncio.create_task(child.ready.wait())
+        ready = asyncio.create_task(ready_event.wait())
         exited = asyncio.create_task(child.process.wait())
         await asyncio.wait(
             {ready, exited}, timeout=self.ready_timeout_s, return_when=asyncio.FIRST_COMPLETED
         )
         ready.cancel()
         exited.cancel()
-        if not child.ready.is_set():
+        if not ready_event.is_set():
             code = child.process.returncode
             if code is None:
                 raise LaunchError(
                     f"{child.spec.name} sent no READY=1 within {self.ready_timeout_s} s"
                 )
             raise LaunchError(_exited(child.spec.name, code) + " before it was ready", code)
+        self._changed(child, "up")
         log.info("ready", extra={"service": child.spec.name, "pid": child.process.pid})
 
     async def _watch(self, child: Child) -> None:
@@ -199,16 +204,21 @@ class Launcher:
             code = await process.wait()
             if child.stopping:
                 return
+            child.exit_code = code
             now = time.monotonic()
-            child.restarts = [t for t in child.restarts if now - t < child.spec.restart_window_s]
+            policy = child.spec.restart
+            child.restarts = [t for t in child.restarts if now - t < policy.window_s]
             log.warning("exited", extra={"service": child.spec.name, "code": code})
             if code == EXIT_CONFIG:  # its settings will not change by a restart
+                self._changed(child, "exited")
                 self._fail(_exited(child.spec.name, code), code)
                 return
-            if len(child.restarts) >= child.spec.restart_limit:
+            if len(child.restarts) >= policy.limit:
+                self._changed(child, "exited")
                 self._fail(f"{child.spec.name} crashed {len(child.restarts) + 1} times")
                 return
             child.restarts.append(now)
+            self._changed(child, "restarting")
             if not await self._restart(child):
                 return
 
@@ -240,6 +250,7 @@ class Launcher:
         child.stopping = True
         process = child.process
         if process is not None and process.returncode is None:
+            self._changed(child, "stopping")
             process.send_signal(signal.SIGTERM)
             try:
                 await asyncio.wait_for(process.wait(), child.spec.stop_timeout_s)
@@ -248,6 +259,8 @@ class Launcher:
                 process.kill()
                 await process.wait()
             log.info("stopped", extra={"service": child.spec.name, "code": process.returncode})
+            child.exit_code = process.returncode
+            self._changed(child, "stopped")
         self._close_socket(child)
 
     async def run(self, stop: asyncio.Event) -> int:
@@ -268,6 +281,8 @@ class Launcher:
                 await self._start(child)
                 watchers.append(asyncio.create_task(self._watch(child)))
             log.info("cell up", extra={"cell": self.cell, "services": len(self.children)})
+            self.state = "up"
+            self._changed()
             self.up.set()
             print(f"cell {self.cell} up on {self.endpoint}", flush=True)
             stop_task = asyncio.create_task(stop.wait())
@@ -279,6 +294,8 @@ class Launcher:
             self._fail(str(exc), exc.exit_code)
             code = self.exit_code
         finally:
+            self.state = "stopping"
+            self._changed()
             for child in self.children.values():
                 child.stopping = True  # no restarts from here on
             for task in watchers:  # not even one already backing off to restart
@@ -289,9 +306,9 @@ class Launcher:
                 self._router.close()  # type: ignore[no-untyped-call]
                 self._router = None
                 log.info("router down")
-            if self._notify_dir is not None:
-                self._notify_dir.cleanup()
-                self._notify_dir = None
+            self._notify.cleanup()
+            self.state = "down"
+            self._changed()
         return code
 
 
@@ -348,136 +365,16 @@ async def running_cell(
             log.warning("cell stopped with code %d", code)
 
 
-async def launch(
-    specs: Sequence[ServiceSpec],
-    *,
-    cell: str,
-    port: int,
-    extra_env: dict[str, str] | None = None,
-    router_conf: zenoh.Config | None = None,
-    child_env: Mapping[str, Mapping[str, str]] | None = None,
-) -> int:
-    """Run the launcher until SIGINT/SIGTERM."""
+async def launch(launcher: Launcher, on_up: Callable[[], None] | None = None) -> int:
+    """Run `launcher` until SIGINT/SIGTERM or a failure; `on_up()` once the cell is up."""
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
-    launcher = Launcher(
-        specs,
-        cell=cell,
-        port=port,
-        extra_env=extra_env,
-        router_conf=router_conf,
-        child_env=child_env,
-    )
-    return await launcher.run(stop)
-
-
-ROUTER_READY_TIMEOUT_S = 30.0
-
-
-def _router_env(**extra: str) -> dict[str, str]:
-    """This environment without the cell's and systemd's variables, plus `extra`."""
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("CABLEROUTE_", "WATCHDOG_"))}
-    env.pop("CREDENTIALS_DIRECTORY", None)
-    env.pop("NOTIFY_SOCKET", None)
-    env.update(extra)
-    return env
-
-
-class RouterProcess:
-    """The router as a child process (`python -m services.router`): start, kill, stop.
-
-    For fault tests and anything that runs the router apart from the services (then give
-    the Launcher `external_router`). The router sends READY=1 on a notify socket once its
-    session is open (listening), as under systemd; `start()` waits for it and returns when
-    it came. The socket is a file, not an abstract socket, so a router run in another
-    network namespace (under a prefix such as `ip netns exec HOST`) reaches it too.
-    """
-
-    def __init__(
-        self,
-        config: Path,
-        work_dir: Path,
-        *,
-        listen: Sequence[str],
-        connect: Sequence[str] = (),
-        prefix: Sequence[str] = (),
-        name: str = "router",
-    ) -> None:
-        self.config = config
-        self.listen = tuple(listen)
-        self.connect = tuple(connect)
-        self.prefix = tuple(prefix)
-        self._notify_path = work_dir / f"{name}.notify"
-        self._log_path = work_dir / f"{name}.log"
-        self.process: asyncio.subprocess.Process | None = None
-
-    def _argv(self) -> list[str]:
-        argv = [*self.prefix, sys.executable, "-m", "services.router"]
-        argv += ["--config", str(self.config), "--log-format", "text"]
-        for endpoint in self.listen:
-            argv += ["--listen", endpoint]
-        for endpoint in self.connect:
-            argv += ["--connect", endpoint]
-        return argv
-
-    async def start(self) -> float:
-        """Start the router; the `time.monotonic()` at which it said READY=1."""
-        if self.process is not None and self.process.returncode is None:
-            raise RuntimeError("the router is already running")
-        self._notify_path.unlink(missing_ok=True)
-        sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM | socket.SOCK_CLOEXEC)
-        try:
-            sock.bind(str(self._notify_path))
-            sock.setblocking(False)
-            with self._log_path.open("ab") as log:
-                self.process = await asyncio.create_subprocess_exec(
-                    *self._argv(),
-                    env=_router_env(NOTIFY_SOCKET=str(self._notify_path)),
-                    stdout=log,
-                    stderr=log,
-                )
-            ready = asyncio.create_task(_router_ready(sock))
-            exited = asyncio.create_task(self.process.wait())
-            done, _ = await asyncio.wait(
-                {ready, exited}, timeout=ROUTER_READY_TIMEOUT_S, return_when=asyncio.FIRST_COMPLETED
-            )
-            ready.cancel()
-            exited.cancel()
-            if ready not in done or ready.cancelled():
-                raise RuntimeError(f"the router did not come up; see {self._log_path.name}")
-            return ready.result()
-        finally:
-            sock.close()
-            self._notify_path.unlink(missing_ok=True)
-
-    async def kill(self) -> None:
-        """SIGKILL: no goodbye to the clients, sockets closed by the kernel."""
-        if self.process is not None and self.process.returncode is None:
-            self.process.send_signal(signal.SIGKILL)
-            await self.process.wait()
-
-    async def stop(self, timeout_s: float = 10.0) -> None:
-        """SIGTERM, then SIGKILL if it does not stop in time."""
-        if self.process is None or self.process.returncode is not None:
-            return
-        self.process.send_signal(signal.SIGTERM)
-        try:
-            await asyncio.wait_for(self.process.wait(), timeout_s)
-        except TimeoutError:
-            await self.kill()
-
-    def log_tail(self, lines: int = 20) -> str:
-        """The end of the router's log (for failure messages)."""
-        if not self._log_path.exists():
-            return ""
-        return "\n".join(self._log_path.read_text(errors="replace").splitlines()[-lines:])
-
-
-async def _router_ready(sock: socket.socket) -> float:
-    loop = asyncio.get_running_loop()
-    while True:
-        data = await loop.sock_recv(sock, 4096)
-        if "READY=1" in data.decode(errors="replace").split("\n"):
-            return time.monotonic()
+    task = asyncio.create_task(launcher.run(stop))
+    up = asyncio.create_task(launcher.up.wait())
+    await asyncio.wait({up, task}, return_when=asyncio.FIRST_COMPLETED)
+    up.cancel()
+    if launcher.up.is_set() and on_up is not None:
+        on_up()
+    return await task

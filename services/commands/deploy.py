@@ -1,6 +1,7 @@
 """`cableroute deploy units|zenoh|credentials|certs` and `cableroute router`.
 
-- `deploy units --prefix DIR`: the systemd units of the cell (shared/systemd_units.py);
+- `deploy units --prefix DIR [-f GRAPH]`: the systemd units of a graph file
+  (shared/systemd_units.py; with the graph's settings, its settings.yaml beside them);
 - `deploy zenoh --out DIR`: the router's JSON5 with its access control (shared/zenoh_acl.py);
 - `deploy credentials --out DIR`: fresh passwords, the router's dictionary and one env
   file per user (shared/zenoh_credentials.py);
@@ -17,8 +18,10 @@ from pathlib import Path, PurePosixPath
 
 from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_DONE, fail, run_service_main
 from services.commands.outputs import output_folder
+from services.commands.packaged import DEFAULT_GRAPH, graph_file
 from shared.errors import ConfigError
-from shared.service_table import SERVICE_TABLE
+from shared.graph_env import settings_yaml
+from shared.service_table import Graph, load_graph
 from shared.systemd_units import (
     DEFAULT_CONFIG_DIR,
     DEFAULT_VENV,
@@ -36,9 +39,14 @@ DEFAULT_TLS_LISTEN = "tls/127.0.0.1:7447"
 UNIT_GLOBS = ("cableroute-*.service", "cableroute.target")
 
 
-def write_units(prefix: Path, layout: InstallLayout) -> list[Path]:
-    """Write every unit into `prefix`, remove stale cableroute units there; the paths."""
-    units = render_units(layout)
+def _graph(args: argparse.Namespace) -> Graph:
+    return load_graph(Path(args.file) if args.file else graph_file())
+
+
+def write_units(prefix: Path, layout: InstallLayout, graph: Graph) -> list[Path]:
+    """Write every unit into `prefix`, remove stale cableroute units there; the paths (and
+    the graph's settings file, to install as <config-dir>/settings.yaml)."""
+    units = render_units(layout, graph)
     prefix.mkdir(parents=True, exist_ok=True)
     for pattern in UNIT_GLOBS:
         for stale in prefix.glob(pattern):
@@ -49,25 +57,34 @@ def write_units(prefix: Path, layout: InstallLayout) -> list[Path]:
         path = prefix / name
         path.write_text(text, encoding="utf-8")
         written.append(path)
+    settings = settings_yaml(graph)
+    if settings is not None:
+        path = prefix / layout.settings_file.name
+        path.write_text(settings, encoding="utf-8")
+        written.append(path)
     return written
 
 
 def _units(args: argparse.Namespace) -> int:
+    graph = _graph(args)
     layout = InstallLayout(
         venv=PurePosixPath(args.venv),
         config_dir=PurePosixPath(args.config_dir),
         user=args.user,
-        cell=args.cell,
+        cell=args.cell or graph.cell,
         tls=args.tls,
     )
-    for path in write_units(Path(args.prefix), layout):
+    for path in write_units(Path(args.prefix), layout, graph):
         print(path)
+    print(f"install {graph.cell_file} as {layout.cell_file(graph)}")
     return EXIT_DONE
 
 
 def _zenoh(args: argparse.Namespace) -> int:
     out = output_folder(args.out)
-    layout = InstallLayout(config_dir=PurePosixPath(args.config_dir), cell=args.cell)
+    graph = _graph(args)
+    cell = args.cell or graph.cell
+    layout = InstallLayout(config_dir=PurePosixPath(args.config_dir), cell=cell)
     tls = None
     if args.tls:
         tls = RouterTls(
@@ -75,7 +92,12 @@ def _zenoh(args: argparse.Namespace) -> int:
         )
     listen = args.listen or [DEFAULT_TLS_LISTEN if args.tls else DEFAULT_LISTEN]
     text = render_router_json5(
-        args.cell, listen, layout.router_credentials, tls=tls, subject=args.subjects
+        cell,
+        listen,
+        layout.router_credentials,
+        users(graph.names),
+        tls=tls,
+        subject=args.subjects,
     )
     path = out / "router.json5"
     path.write_text(text, encoding="utf-8")
@@ -85,21 +107,24 @@ def _zenoh(args: argparse.Namespace) -> int:
 
 def _credentials(args: argparse.Namespace) -> int:
     out = Path(args.out)
-    dictionary = write_credentials(out, new_passwords(users()))
+    names = users(_graph(args).names)
+    dictionary = write_credentials(out, new_passwords(names))
     print(f"{dictionary}  (the router's dictionary; install as <config-dir>/zenoh/)")
-    for user in users():
+    for user in names:
         print(f"{out / (user + '.env')}  (install as <config-dir>/credentials/)")
     return EXIT_DONE
 
 
 def _certs(args: argparse.Namespace) -> int:
     out = Path(args.out)
-    certs = make_cell_certs(out, args.cell, users(), args.host or ["127.0.0.1"])
+    graph = _graph(args)
+    names = users(graph.names)
+    certs = make_cell_certs(out, args.cell or graph.cell, names, args.host or ["127.0.0.1"])
     for path in certs.files():
         print(path)
     tls_dir = InstallLayout(config_dir=PurePosixPath(args.config_dir)).tls_dir
-    services = {s.name for s in SERVICE_TABLE}
-    for user in users():
+    services = set(graph.names)
+    for user in names:
         # A service reads its key as a systemd credential; a shell user from the directory.
         key = credential_path(user, TLS_KEY_CREDENTIAL) if user in services else None
         text = render_client_tls_json5(
@@ -121,7 +146,13 @@ def _router(args: argparse.Namespace) -> int:
 
 
 def _cell_arg(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--cell", default="cell1", help="cell name (default cell1)")
+    parser.add_argument("--cell", help="cell name (default the graph's, cell1 in sim.yaml)")
+
+
+def _graph_arg(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "-f", "--file", metavar="GRAPH", help=f"graph file (default the shipped {DEFAULT_GRAPH})"
+    )
 
 
 def _config_dir_arg(parser: argparse.ArgumentParser) -> None:
@@ -147,11 +178,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     deploy = sub.add_parser("deploy", help="write systemd units, Zenoh config, credentials, certs")
     what = deploy.add_subparsers(dest="what", required=True, metavar="WHAT")
 
-    units = what.add_parser("units", help="systemd units from the service table")
+    units = what.add_parser("units", help="systemd units from a graph file")
     units.add_argument("--prefix", required=True, help="directory to write the units into")
     units.add_argument("--venv", default=str(DEFAULT_VENV), help=f"installed venv ({DEFAULT_VENV})")
     units.add_argument("--user", help="run every unit as USER (default: a DynamicUser per unit)")
     units.add_argument("--tls", action="store_true", help="pass each unit its TLS key")
+    _graph_arg(units)
     _cell_arg(units)
     _config_dir_arg(units)
     units.set_defaults(func=_checked(_units))
@@ -168,12 +200,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default="usernames",
         help="match users by Zenoh username (default) or by certificate CN (needs --tls)",
     )
+    _graph_arg(zenoh)
     _cell_arg(zenoh)
     _config_dir_arg(zenoh)
     zenoh.set_defaults(func=_checked(_zenoh))
 
     cred = what.add_parser("credentials", help="fresh Zenoh passwords for every user")
     cred.add_argument("--out", required=True, help="directory for the (0600) files")
+    _graph_arg(cred)
     cred.set_defaults(func=_checked(_credentials))
 
     certs = what.add_parser("certs", help="a cell CA and TLS certificates (openssl)")
@@ -181,6 +215,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     certs.add_argument(
         "--host", action="append", help="router address or name (repeat; default 127.0.0.1)"
     )
+    _graph_arg(certs)
     _cell_arg(certs)
     _config_dir_arg(certs)
     certs.set_defaults(func=_checked(_certs))

@@ -1,8 +1,9 @@
-"""The scenes and cell files shipped inside the package, found from any working directory.
+"""The scenes, cell files and graphs shipped inside the package, found from any directory.
 
-They live in deploy/scenarios and deploy/cells in a checkout; services/commands/scenarios
-and services/commands/cells link there and are package data, so an editable install and a
-wheel both have them beside this module.
+They live in deploy/scenarios, deploy/cells and deploy/graphs in a checkout;
+services/commands/{scenarios,cells,graphs} link there and are package data, so an editable
+install and a wheel both have them beside this module (and a graph's ../cells/X.yaml
+resolves in both).
 """
 
 from __future__ import annotations
@@ -11,6 +12,10 @@ from importlib.resources import files
 from pathlib import Path
 
 from shared.errors import ConfigError
+from shared.service_table import Graph, load_graph
+
+DEFAULT_GRAPH = "sim.yaml"  # the simulated cell
+HARDWARE_SIM_GRAPH = "sim-devices.yaml"  # the hardware drivers on the simulated cell
 
 
 def scenarios_dir() -> Path:
@@ -34,3 +39,16 @@ def cell_file(name: str = "sim.yaml") -> Path:
             f"the shipped cell files are missing from the installed package ({folder})"
         )
     return folder / name
+
+
+def graph_file(name: str = DEFAULT_GRAPH) -> Path:
+    """The shipped graph file `name` (default the simulated cell's)."""
+    folder = files("services.commands") / "graphs"
+    if not isinstance(folder, Path) or not folder.is_dir():
+        raise ConfigError(f"the shipped graphs are missing from the installed package ({folder})")
+    return folder / name
+
+
+def default_graph(name: str = DEFAULT_GRAPH) -> Graph:
+    """The shipped graph `name`, read and checked."""
+    return load_graph(graph_file(name))

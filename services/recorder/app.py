@@ -1,11 +1,12 @@
 """The recorder service shell: every key of the cell into one MCAP file per run.
 
 It subscribes to `cableroute/<cell>/**` undecoded and writes each sample as it arrived
-(`drivers/mcap_file.py`). At the start it stores its own settings, the service table, the
-settings file and the configuring environment as metadata/attachments, and the scene file
-if one is set; every SceneAnnouncement on the scene topic becomes an attachment too. It
-closes the open chunk every `flush_period_s` (≤ 1 s), so a SIGKILL loses at most about
-that much; on SIGTERM the file is finished (summary, indexes, footer).
+(`drivers/mcap_file.py`). At the start it stores its own settings, the graph file it runs
+in (every service as metadata, the file as an attachment), the settings file and the
+configuring environment as metadata/attachments, and the scene file if one is set; every
+SceneAnnouncement on the scene topic becomes an attachment too. It closes the open chunk
+every `flush_period_s` (≤ 1 s), so a SIGKILL loses at most about that much; on SIGTERM
+the file is finished (summary, indexes, footer).
 """
 
 from __future__ import annotations
@@ -27,12 +28,14 @@ from shared.codec import decode
 from shared.errors import ConfigError, DecodeError
 from shared.messages import Health, SceneAnnouncement
 from shared.runtime import ServiceContext, service_main
-from shared.service_table import SERVICE_TABLE
+from shared.service_table import load_graph
 from shared.settings import SETTINGS_FILE_ENV
 
 log = logging.getLogger("cableroute.recorder")
 
 _MAX_ATTEMPTS = 100
+# Whose `<SERVICE>_` variables configure the cell (beside the graph's services).
+SERVICE_NAMES = (*keys.SERVICES, keys.SIM_CELL, keys.SIM_DEVICES, keys.RECORDER)
 
 
 def open_recording(settings: Settings, started: datetime) -> tuple[McapSink, Path]:
@@ -79,18 +82,29 @@ def describe_run(sink: McapSink, settings: Settings, started: datetime, now_ns: 
         },
     )
     sink.add_metadata("settings.recorder", settings_metadata(settings))
-    for spec in SERVICE_TABLE:
-        sink.add_metadata(
-            f"service_table.{spec.name}",
-            {
-                "module": spec.module,
-                "about": spec.about,
-                "after": ",".join(spec.after),
-                "stop_timeout_s": str(spec.stop_timeout_s),
-                "watchdog_s": str(spec.watchdog_s),
-            },
+    names = list(SERVICE_NAMES)
+    if settings.graph_file is not None:
+        graph = load_graph(settings.graph_file)
+        sink.add_attachment(
+            f"graph/{settings.graph_file.name}",
+            "application/yaml",
+            _read_file("graph file", settings.graph_file),
+            now_ns,
         )
-    prefixes = ["CABLEROUTE_", *(f"{spec.name.upper()}_" for spec in SERVICE_TABLE)]
+        for spec in graph.services:
+            sink.add_metadata(
+                f"graph.{spec.name}",
+                {
+                    "module": spec.module,
+                    "about": spec.about,
+                    "after": ",".join(spec.after),
+                    "restart_limit": str(spec.restart.limit),
+                    "stop_timeout_s": str(spec.stop_timeout_s),
+                    "watchdog_s": str(spec.watchdog_s),
+                },
+            )
+        names += [n for n in graph.names if n not in names]
+    prefixes = ["CABLEROUTE_", *(f"{name.upper()}_" for name in names)]
     sink.add_metadata("environment", env_metadata(dict(os.environ), prefixes))
     settings_file = os.environ.get(SETTINGS_FILE_ENV)
     if settings_file:

@@ -27,6 +27,9 @@ class Settings(ServiceSettings):
     compression: Literal["zstd", "lz4", "none"] = "zstd"
     fsync: bool = Field(True, description="fsync after every flush (survives power loss)")
     scene_file: Path | None = Field(None, description="a scene file to attach to the recording")
+    graph_file: Path | None = Field(
+        None, description="the graph file the cell runs (CABLEROUTE_GRAPH_FILE), attached"
+    )
     lag_warning_ms: int = Field(
         1000, gt=0, description="warn when a sample arrives this much after its sender's stamp"
     )
