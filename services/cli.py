@@ -11,14 +11,18 @@ from services.commands import (
     cell,
     deploy,
     experiments,
+    logs,
     plan,
     recording,
     route,
     scenes,
     shape,
     sim,
+    start,
     suite,
     tactile,
+    topics,
+    up,
 )
 from services.commands.exit_codes import EPILOG, EXIT_OUTPUT_CLOSED, code_for, fail
 from shared.errors import CableRouteError
@@ -42,8 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    commands = (cell, route, scenes, suite, experiments, shape, plan, sim, recording, tactile)
-    for module in (*commands, deploy):
+    commands = (up, start, logs, topics, cell, route, scenes, suite, experiments)
+    commands_more = (shape, plan, sim, recording, tactile)
+    for module in (*commands, *commands_more, deploy):
         module.register(sub)
     return parser
 

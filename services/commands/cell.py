@@ -1,4 +1,4 @@
-"""`cableroute up`, `cableroute health`, `cableroute stop`, and the per-service commands."""
+"""`cableroute health`, `cableroute stop`, and one command per service of the shipped graph."""
 
 from __future__ import annotations
 
@@ -6,43 +6,26 @@ import argparse
 import asyncio
 import importlib
 import os
-import tempfile
 from pathlib import Path
 
 import zenoh
 
+from services.commands.cell_args import cell_name
 from services.commands.exit_codes import (
-    EXIT_BAD_INPUT,
     EXIT_CANNOT_RUN,
     EXIT_DONE,
     EXIT_FAILED,
     fail,
-    from_service,
     run_service_main,
 )
-from services.commands.packaged import scene_file
+from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
 from shared.errors import BusError, RequestError
-from shared.launcher import launch
-from shared.logs import setup_logging
 from shared.messages import Empty, Health, StopCommand
-from shared.scene import load_scene
-from shared.service_table import SERVICE_TABLE, service
-from shared.zenoh_acl import local_secure_cell
+from shared.service_table import DEFAULT_PORT
 from shared.zenoh_config import client_config
 from shared.zenoh_credentials import PASSWORD_ENV, USER_ENV
-
-DEFAULT_PORT = 7447
-DEFAULT_SCENE = "default.yaml"  # of the shipped scenes (services.commands.packaged)
-
-
-def cell_name(text: str) -> str:
-    """An argparse type: a cell name that fits in a key expression (else a usage error)."""
-    try:
-        return keys.check_name("cell", text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _cell_args(parser: argparse.ArgumentParser) -> None:
@@ -53,38 +36,6 @@ def _cell_args(parser: argparse.ArgumentParser) -> None:
 
 def _endpoint(args: argparse.Namespace) -> str:
     return str(args.connect or f"tcp/127.0.0.1:{args.port}")
-
-
-def _up(args: argparse.Namespace) -> int:
-    setup_logging("launcher", "INFO", "text")
-    specs = SERVICE_TABLE
-    if args.only:
-        try:
-            specs = tuple(service(name.strip()) for name in args.only.split(","))
-        except KeyError as exc:
-            return fail("up", f"--only: {exc.args[0]}", EXIT_BAD_INPUT)
-    scene = Path(args.scene).resolve() if args.scene else scene_file(DEFAULT_SCENE)
-    load_scene(scene)  # a bad scene is the user's to fix now, not a service's to crash on
-    env = {"CABLEROUTE_SCENE_FILE": str(scene)}
-    if not args.secure:
-        code = asyncio.run(launch(specs, cell=args.cell, port=args.port, extra_env=env))
-        return from_service(code)
-    with tempfile.TemporaryDirectory(prefix="cableroute-secure-") as tmp:
-        endpoint = f"tcp/127.0.0.1:{args.port}"
-        names = [s.name for s in specs]
-        router, child_env = local_secure_cell(args.cell, endpoint, Path(tmp), names)
-        print(f"credentials in {tmp}; operator: set -a; . {tmp}/operator.env; set +a", flush=True)
-        code = asyncio.run(
-            launch(
-                specs,
-                cell=args.cell,
-                port=args.port,
-                extra_env=env,
-                router_conf=router,
-                child_env=child_env,
-            )
-        )
-        return from_service(code)
 
 
 def _client(args: argparse.Namespace) -> zenoh.Config:
@@ -105,7 +56,7 @@ async def _health(args: argparse.Namespace) -> int:
         return fail("health", f"no router reachable at {_endpoint(args)}: {exc}", EXIT_CANNOT_RUN)
     missing = 0
     try:
-        for spec in SERVICE_TABLE:
+        for spec in default_graph().services:
             key = keys.health(spec.name).key(args.cell)
             try:
                 h = await bus.request(key, Empty(), Health, timeout_s=args.timeout_s)
@@ -144,22 +95,13 @@ async def _stop(args: argparse.Namespace) -> int:
 
 
 def _run_service(args: argparse.Namespace) -> int:
-    module = importlib.import_module(f"{service(args.command).module}.app")
+    module = importlib.import_module(f"{default_graph().service(args.command).module}.app")
     argv = ["--config", args.config] if args.config else []
     return run_service_main(module.main, argv)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Add up, health, stop and one command per service."""
-    up = sub.add_parser("up", help="bring the cell up locally (router + every service)")
-    _cell_args(up)
-    up.add_argument("--only", help="comma-separated services to start (default: all)")
-    up.add_argument("--scene", help=f"scene file (default: the shipped {DEFAULT_SCENE})")
-    up.add_argument(
-        "--secure", action="store_true", help="router with fresh passwords and access control"
-    )
-    up.set_defaults(func=_up)
-
+    """Add health, stop and one command per service of the shipped graph."""
     health = sub.add_parser("health", help="ask every service for its health")
     _cell_args(health)
     health.add_argument("--timeout-s", type=float, default=2.0)
@@ -171,7 +113,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     stop.add_argument("--timeout-s", type=float, default=2.0)
     stop.set_defaults(func=lambda a: asyncio.run(_stop(a)))
 
-    for spec in SERVICE_TABLE:
+    for spec in default_graph().services:
         p = sub.add_parser(spec.name, help=f"run the {spec.name} service ({spec.about})")
         p.add_argument("--config", help="settings file")
         p.set_defaults(func=_run_service)

@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 from shared.errors import BusError, DriverError, RequestError
 from shared.launcher import LaunchError
+from shared.run_state import CellNotUpError
 from shared.runtime import EXIT_CONFIG, EXIT_OK
 
 EXIT_DONE = 0  # routed, or done
@@ -29,12 +30,13 @@ exit codes:
   {EXIT_BAD_INPUT}    usage or bad input: a missing or invalid file, scene, cell file or setting
        (a service run by cableroute that exits {EXIT_CONFIG}, a bad setting, gives {EXIT_BAD_INPUT})
   {EXIT_CANNOT_RUN}    could not run: a service failed to start, no router reachable, the robot
-       or the pads not reached (stop: the stop was NOT delivered)
+       or the pads not reached (stop: the stop was NOT delivered), no cell up (down, ps,
+       start, echo, hz), no summary or message in time
   {EXIT_OUTPUT_CLOSED}  the output was closed early (e.g. | head): the command stopped quietly
 """
 
 # Errors that mean the work could not be done, not that the input was wrong.
-_CANNOT_RUN = (BusError, RequestError, DriverError, TimeoutError, ConnectionError)
+_CANNOT_RUN = (BusError, RequestError, DriverError, TimeoutError, ConnectionError, CellNotUpError)
 
 
 def from_service(code: object) -> int:

@@ -27,7 +27,8 @@ from typing import Any
 from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_CANNOT_RUN, EXIT_DONE, fail
 from services.commands.outputs import output_folder
 from services.commands.packaged import scenarios_dir
-from services.commands.route import held_clips, route_once
+from services.commands.route import route_once
+from services.commands.route_report import held_clips
 from shared.errors import BusError
 from shared.launcher import LaunchError
 from shared.messages import RouteSummary, SimTruth

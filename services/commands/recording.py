@@ -12,7 +12,7 @@ from mcap.records import Attachment, Channel, Footer, Metadata, Schema
 from mcap.records import Message as McapMessage
 
 from services.commands import model_error
-from services.commands.cell import cell_name
+from services.commands.cell_args import cell_name
 from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_DONE, fail
 from services.commands.outputs import output_file
 from services.recorder.drivers.mcap_file import ENCODING_METADATA

@@ -28,7 +28,8 @@ from services.commands.cell_room import default_cell, refusal
 from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_CANNOT_RUN, EXIT_DONE, fail
 from services.commands.model_error import model_errors
 from services.commands.outputs import output_folder
-from services.commands.route import held_clips, route_once
+from services.commands.route import route_once
+from services.commands.route_report import held_clips
 from services.commands.suite_table import RouteRow, hose_name, markdown, summarise
 from services.recorder.drivers.mcap_read import RecordingError
 from shared import keys
