@@ -19,6 +19,13 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)
 
 
+@pytest.fixture(autouse=True)
+def runtime_dir(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
+    """$XDG_RUNTIME_DIR of a test's own: the run-state of a cell it brings up (`cableroute
+    up`) stays out of the user's, and apart from other tests'."""
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path_factory.mktemp("runtime")))
+
+
 @pytest.fixture
 def clean_env(monkeypatch: pytest.MonkeyPatch) -> None:
     """No CABLEROUTE_* or service settings leak in from the environment."""

@@ -12,18 +12,18 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
+from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
 from shared.codec import decode
 from shared.launcher import free_port
 from shared.messages import Health
-from shared.service_table import SERVICE_TABLE
 from shared.zenoh_config import client_config
 
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
 CELL = "rece2e"
-SERVICES = [s.name for s in SERVICE_TABLE]
+SERVICES = [s.name for s in default_graph().services]
 
 
 def _only_recording(folder: Path) -> Path:

@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 import yaml
 
+from services.commands.packaged import HARDWARE_SIM_GRAPH, default_graph
 from services.commands.route import route_once
 from services.routing_supervisor.machine import WORLD_REASONS
 from services.tactile_gateway.calibration import Calibration, simulated_calibration
@@ -44,7 +45,6 @@ from shared.messages import (
     TactileRaw,
 )
 from shared.scene import load_scene
-from shared.service_table import HARDWARE_SIM_TABLE
 
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
@@ -181,11 +181,10 @@ async def test_the_default_scenario_routes_through_the_hardware_drivers(tmp_path
             timeout_s=300,
             cell=CELL,
             env={
-                "CABLEROUTE_CELL_FILE": str(cell_file),
                 "CABLEROUTE_RWS_PASSWORD": secrets.token_hex(12),
                 "RECORDER_OUTPUT_DIR": str(recordings),
             },
-            specs=HARDWARE_SIM_TABLE,
+            graph=default_graph(HARDWARE_SIM_GRAPH).model_copy(update={"cell_file": cell_file}),
             on_up=watch.start,
         )
     finally:

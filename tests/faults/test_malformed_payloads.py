@@ -21,6 +21,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from services.commands.packaged import default_graph
 from services.commands.route import route_once
 from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
@@ -30,7 +31,6 @@ from shared.errors import RequestError
 from shared.launcher import Launcher, running_cell
 from shared.messages import CableShape, Empty, Health, PlanResult
 from shared.scene import load_scene
-from shared.service_table import SERVICE_TABLE
 from shared.zenoh_config import client_config
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -100,14 +100,14 @@ async def test_no_service_dies_and_every_bad_payload_is_counted() -> None:
     payloads = bad_payloads(PER_KEY)
     assert len(payloads) >= PER_KEY
     env = {"CABLEROUTE_SCENE_FILE": str(REPO / "deploy" / "scenarios" / "default.yaml")}
-    async with running_cell(SERVICE_TABLE, cell=CELL, extra_env=env) as launcher:
+    async with running_cell(default_graph().services, cell=CELL, extra_env=env) as launcher:
         await _flood(launcher, payloads)
 
 
 async def _flood(launcher: Launcher, payloads: list[bytes]) -> None:
     bus = await ZenohBus.open(client_config([launcher.endpoint]))
     try:
-        before = {s.name: await _health(bus, s.name) for s in SERVICE_TABLE}
+        before = {s.name: await _health(bus, s.name) for s in default_graph().services}
         sent: dict[str, int] = {}
         for name, services in LISTENERS.items():
             spec = keys.topic(name)
@@ -140,7 +140,7 @@ async def _flood(launcher: Launcher, payloads: list[bytes]) -> None:
             got = health.counters.get("decode_errors", 0)
             assert got >= want, f"{service} counted {got} bad payloads, {want} expected"
             assert health.pid == before[service].pid, f"{service} restarted"
-        for row in SERVICE_TABLE:  # everyone is still there, same process
+        for row in default_graph().services:  # everyone is still there, same process
             assert (await _health(bus, row.name)).pid == before[row.name].pid
     finally:
         bus.close()
@@ -200,7 +200,7 @@ class _RouteFlood:
 
     async def _run(self, bus: ZenohBus) -> None:
         cell = CELL_ROUTE
-        names = {s.name for s in SERVICE_TABLE}
+        names = {s.name for s in default_graph().services}
         before = {n: await _health(bus, n, cell) for n in names}
         t0 = time.monotonic()
         sent: dict[str, int] = {}

@@ -22,12 +22,13 @@ from pathlib import Path
 
 import pytest
 
+from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import Subscription, ZenohBus
 from shared.errors import BusError, RequestError
-from shared.launcher import RouterProcess, free_port, running_cell
+from shared.launcher import free_port, running_cell
 from shared.messages import Empty, Health, Message, RobotState, SimRobotState, TactileFrame
-from shared.service_table import SERVICE_TABLE
+from shared.router_process import RouterProcess
 from shared.zenoh_acl import render_router_json5, users
 from shared.zenoh_config import client_config
 from shared.zenoh_credentials import new_passwords, user_env, write_credentials
@@ -108,7 +109,7 @@ async def _time_back(
 @pytest.mark.timeout(240)
 async def test_every_service_is_back_within_1_s_of_a_router_restart(tmp_path: Path) -> None:
     endpoint = f"tcp/127.0.0.1:{free_port()}"
-    names = [spec.name for spec in SERVICE_TABLE]
+    names = [spec.name for spec in default_graph().services]
     passwords = new_passwords(users())
     dictionary = write_credentials(tmp_path / "credentials", passwords)
     config = tmp_path / "router.json5"
@@ -127,7 +128,7 @@ async def test_every_service_is_back_within_1_s_of_a_router_restart(tmp_path: Pa
     await router.start()
     try:
         async with running_cell(
-            SERVICE_TABLE,
+            default_graph().services,
             cell=CELL,
             extra_env=env,
             external_router=endpoint,

@@ -39,10 +39,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from services.commands.packaged import default_graph
 from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
 from shared.bus import Subscription, ZenohBus
-from shared.launcher import RouterProcess, running_cell
+from shared.launcher import running_cell
 from shared.messages import (
     CommandStatus,
     Health,
@@ -55,8 +56,8 @@ from shared.messages import (
     SimRobotState,
     SimTruth,
 )
+from shared.router_process import RouterProcess
 from shared.scene import Scene, load_scene
-from shared.service_table import SERVICE_TABLE
 from shared.zenoh_config import client_config
 
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
@@ -234,7 +235,7 @@ async def two_host_cell(hosts: Hosts, work: Path, name: str) -> AsyncIterator[Ce
         "RECORDER_OUTPUT_DIR": str(work / "recordings"),
         "ROBOT_GATEWAY_DEADMAN_S": str(DEADMAN_S),
     }
-    by_name = {spec.name: spec for spec in SERVICE_TABLE}
+    by_name = {spec.name: spec for spec in default_graph().services}
     assert set(ROBOT_SIDE) | set(PLANNING_SIDE) == set(by_name), "a service on neither host"
 
     planning_socket = _socket_on(hosts.planning)

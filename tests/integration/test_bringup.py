@@ -9,11 +9,11 @@ import sys
 
 import pytest
 
+from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
 from shared.launcher import free_port
 from shared.messages import Empty, Health
-from shared.service_table import SERVICE_TABLE
 from shared.zenoh_config import client_config
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -54,11 +54,11 @@ async def test_bring_up_restart_and_shutdown() -> None:
         bus = await ZenohBus.open(client_config([f"tcp/127.0.0.1:{port}"]))
         try:
             presence = bus.watch_alive(keys.alive_all(CELL))
-            tokens = {keys.alive(CELL, s.name) for s in SERVICE_TABLE}
+            tokens = {keys.alive(CELL, s.name) for s in default_graph().services}
             await asyncio.wait_for(presence.wait_for(tokens), 30)
 
             pids = {}
-            for spec in SERVICE_TABLE:
+            for spec in default_graph().services:
                 health = await _health(bus, spec.name)
                 assert health.service == spec.name
                 assert health.healthy

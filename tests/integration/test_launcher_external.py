@@ -6,11 +6,11 @@ import asyncio
 
 import pytest
 
+from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
 from shared.launcher import running_cell
 from shared.messages import Empty, Health
-from shared.service_table import service
 from shared.zenoh_config import client_config
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -22,7 +22,7 @@ CELL = "external"
 async def test_children_under_a_prefix_join_the_external_router(router_endpoint: str) -> None:
     # `env` execs the service as it is: the prefix is in argv, the notify socket is a file.
     async with running_cell(
-        (service("shape_estimator"),),
+        (default_graph().service("shape_estimator"),),
         cell=CELL,
         external_router=router_endpoint,
         command_prefix=("env",),

@@ -19,6 +19,7 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.well_known import MessageEncoding, SchemaEncoding
 
+from services.commands.packaged import graph_file
 from services.recorder import app
 from services.recorder.drivers.mcap_recover import recover
 from services.recorder.settings import Settings
@@ -105,7 +106,11 @@ async def test_every_topic_is_recorded_decodable_with_the_senders_stamp(
     clean_env: None,
 ) -> None:
     settings = Settings(
-        cell=CELL, zenoh_connect=[router_endpoint], output_dir=tmp_path, fsync=False
+        cell=CELL,
+        zenoh_connect=[router_endpoint],
+        output_dir=tmp_path,
+        fsync=False,
+        graph_file=graph_file(),
     )
     bus = await open_bus()
     presence = bus.watch_alive(keys.alive(CELL, keys.RECORDER))
@@ -163,7 +168,8 @@ async def test_every_topic_is_recorded_decodable_with_the_senders_stamp(
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
     assert meta["recording"]["cell"] == CELL
     assert json.loads(meta["settings.recorder"]["flush_period_s"]) == settings.flush_period_s
-    assert "service_table.recorder" in meta
+    assert "graph.recorder" in meta
+    assert "graph/sim.yaml" in attachments
     assert int(meta["recording.end"]["foreign_encoding"]) == 1
     assert int(meta["recording.end"]["unstamped"]) >= 2  # the foreign one and the broken one
 

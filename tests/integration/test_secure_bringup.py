@@ -15,12 +15,12 @@ from pathlib import Path
 
 import pytest
 
+from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
 from shared.errors import BusError
 from shared.launcher import free_port
 from shared.messages import Empty, Health
-from shared.service_table import SERVICE_TABLE
 from shared.zenoh_config import client_config
 from shared.zenoh_credentials import PASSWORD_ENV, USER_ENV
 
@@ -66,16 +66,16 @@ async def test_secure_bring_up() -> None:
         bus = await ZenohBus.open(conf)
         try:
             presence = bus.watch_alive(keys.alive_all(CELL))
-            tokens = {keys.alive(CELL, s.name) for s in SERVICE_TABLE}
+            tokens = {keys.alive(CELL, s.name) for s in default_graph().services}
             await asyncio.wait_for(presence.wait_for(tokens), 30)
-            for spec in SERVICE_TABLE:
+            for spec in default_graph().services:
                 key = keys.health(spec.name).key(CELL)
                 health = await bus.request(key, Empty(), Health, timeout_s=5)
                 assert health.service == spec.name
                 assert health.state == "ready", health
             # Data flows through the ACL: every heartbeat, the gateways' streams (which
             # need the simulated cell's puts and the gateways' own).
-            streams = [keys.heartbeat(s.name) for s in SERVICE_TABLE]
+            streams = [keys.heartbeat(s.name) for s in default_graph().services]
             streams += [keys.topic("robot.state"), keys.topic("tactile.frame")]
             subs = [bus.subscribe(t.key(CELL), t.message, latest_only=True) for t in streams]
             for topic, sub in zip(streams, subs, strict=True):

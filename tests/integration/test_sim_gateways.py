@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
 from shared.launcher import Launcher, running_cell
@@ -27,7 +28,6 @@ from shared.messages import (
     RobotState,
     TactileFrame,
 )
-from shared.service_table import service
 from shared.zenoh_config import client_config
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -53,7 +53,7 @@ async def _heartbeat(bus: ZenohBus, stop: asyncio.Event) -> None:
 
 @pytest.mark.timeout(240)
 async def test_motion_executed_and_streams_at_rate() -> None:
-    specs = [service(n) for n in ("sim_cell", "tactile_gateway", "robot_gateway")]
+    specs = [default_graph().service(n) for n in ("sim_cell", "tactile_gateway", "robot_gateway")]
     env = {"CABLEROUTE_SCENE_FILE": str(REPO / "deploy" / "scenarios" / "default.yaml")}
     async with running_cell(specs, cell=CELL, extra_env=env) as launcher:
         await _run(launcher)

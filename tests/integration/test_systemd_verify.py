@@ -16,6 +16,7 @@ from pathlib import Path, PurePosixPath
 
 import pytest
 
+from services.commands.packaged import default_graph
 from shared.systemd_units import InstallLayout, render_units
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
@@ -46,7 +47,7 @@ def _verify(directory: Path) -> subprocess.CompletedProcess[str]:
 
 def _render(directory: Path, layout: InstallLayout) -> None:
     directory.mkdir()
-    for name, text in render_units(layout).items():
+    for name, text in render_units(layout, default_graph()).items():
         (directory / name).write_text(text, encoding="utf-8")
 
 

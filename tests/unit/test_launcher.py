@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+from services.commands.packaged import default_graph
 from shared.launcher import Launcher
-from shared.service_table import service
 from shared.zenoh_config import router_config
 
-SPECS = (service("shape_estimator"),)
+SPECS = (default_graph().service("shape_estimator"),)
 
 
 def test_the_in_process_router_listens_on_the_port() -> None:

@@ -1,4 +1,4 @@
-"""The systemd units: rendered from the service table, every value traced to its row."""
+"""The systemd units: rendered from a graph file, every value traced to its service."""
 
 from __future__ import annotations
 
@@ -9,15 +9,12 @@ import pytest
 
 from services.commands import deploy
 from services.commands.exit_codes import EXIT_BAD_INPUT
-from shared.service_table import SERVICE_TABLE, ServiceSpec
-from shared.systemd_units import (
-    HARDENING,
-    ROUTER,
-    TARGET,
-    InstallLayout,
-    render_units,
-    unit_name,
-)
+from services.commands.packaged import default_graph
+from shared.service_table import Graph, ServiceSpec, parse_graph
+from shared.systemd_units import HARDENING, TARGET, InstallLayout, render_units, unit_name
+
+GRAPH = default_graph()
+ROUTER = GRAPH.router.as_service()
 
 REPO = Path(__file__).resolve().parents[2]
 COMMITTED = REPO / "deploy" / "systemd"
@@ -58,15 +55,15 @@ def _cli(argv: list[str]) -> int:
 
 @pytest.fixture
 def units() -> dict[str, dict[str, dict[str, list[str]]]]:
-    return {name: parse_unit(text) for name, text in render_units(InstallLayout()).items()}
+    return {name: parse_unit(text) for name, text in render_units(InstallLayout(), GRAPH).items()}
 
 
 def test_one_unit_per_service_plus_router_and_target(units: dict[str, object]) -> None:
-    expected = {TARGET, unit_name(ROUTER.name), *(unit_name(s.name) for s in SERVICE_TABLE)}
+    expected = {TARGET, unit_name(ROUTER.name), *(unit_name(s.name) for s in GRAPH.services)}
     assert set(units) == expected
 
 
-@pytest.mark.parametrize("spec", [*SERVICE_TABLE, ROUTER], ids=lambda s: s.name)
+@pytest.mark.parametrize("spec", [*GRAPH.services, ROUTER], ids=lambda s: s.name)
 def test_values_come_from_the_table(
     units: dict[str, dict[str, dict[str, list[str]]]], spec: ServiceSpec
 ) -> None:
@@ -76,8 +73,8 @@ def test_values_come_from_the_table(
     assert one(unit, "Service", "TimeoutStopSec") == f"{spec.stop_timeout_s:g}s"
     assert one(unit, "Service", "Restart") == "on-failure"
     assert one(unit, "Service", "RestartPreventExitStatus") == "78"
-    assert one(unit, "Unit", "StartLimitBurst") == str(spec.restart_limit + 1)
-    assert one(unit, "Unit", "StartLimitIntervalSec") == f"{spec.restart_window_s:g}s"
+    assert one(unit, "Unit", "StartLimitBurst") == str(spec.restart.limit + 1)
+    assert one(unit, "Unit", "StartLimitIntervalSec") == f"{spec.restart.window_s:g}s"
     exec_start = one(unit, "Service", "ExecStart").split()
     assert exec_start[:3] == ["/opt/cableroute/venv/bin/python", "-m", spec.module]
     assert one(unit, "Service", "StandardOutput") == "journal"
@@ -93,7 +90,7 @@ def test_values_come_from_the_table(
     assert one(unit, "Service", "StateDirectory") == f"cableroute/{spec.name}"
 
 
-@pytest.mark.parametrize("spec", SERVICE_TABLE, ids=lambda s: s.name)
+@pytest.mark.parametrize("spec", GRAPH.services, ids=lambda s: s.name)
 def test_services_need_the_router_and_their_dependencies(
     units: dict[str, dict[str, dict[str, list[str]]]], spec: ServiceSpec
 ) -> None:
@@ -123,14 +120,14 @@ def test_router_gets_its_config_and_its_credentials(
 
 def test_target_wants_everything(units: dict[str, dict[str, dict[str, list[str]]]]) -> None:
     target = units[TARGET]
-    everything = [unit_name(s.name) for s in (ROUTER, *SERVICE_TABLE)]
+    everything = [unit_name(s.name) for s in (ROUTER, *GRAPH.services)]
     assert one(target, "Unit", "Wants").split() == everything
     assert one(target, "Install", "WantedBy") == "multi-user.target"
 
 
 def test_a_shared_user_replaces_dynamic_users() -> None:
     layout = InstallLayout(venv=PurePosixPath("/srv/venv"), user="cableroute", cell="lab-2")
-    for name, text in render_units(layout).items():
+    for name, text in render_units(layout, GRAPH).items():
         if name == TARGET:
             continue
         unit = parse_unit(text)
@@ -141,24 +138,36 @@ def test_a_shared_user_replaces_dynamic_users() -> None:
         assert "can read each other's environment" in text
 
 
+def _graph(services: dict[str, object], **top: object) -> Graph:
+    data = {"name": "g", "cell_file": "cell.yaml", "services": services, **top}
+    return parse_graph(data, Path("/srv/graphs/g.yaml"))
+
+
 def test_fractional_seconds_are_milliseconds() -> None:
-    spec = ServiceSpec("quick", "services.quick", "a fast one", watchdog_s=2.5, stop_timeout_s=0.25)
-    unit = parse_unit(render_units(InstallLayout(), (spec,))[unit_name("quick")])
+    graph = _graph({"quick": {"watchdog_s": 2.5, "stop_timeout_s": 0.25}})
+    unit = parse_unit(render_units(InstallLayout(), graph)[unit_name("quick")])
     assert one(unit, "Service", "WatchdogSec") == "2500ms"
     assert one(unit, "Service", "TimeoutStopSec") == "250ms"
+    assert one(unit, "Service", "ExecStart").endswith(" -m services.quick")
 
 
-@pytest.mark.parametrize(
-    ("specs", "match"),
-    [
-        ((ServiceSpec("a", "services.a", "a", after=("b",)),), "not in the table"),
-        ((ServiceSpec("router", "services.router", "clash"),), "reserved"),
-        ((ServiceSpec("a", "services.a", "a", watchdog_s=0.0),), "must be > 0"),
-    ],
-)
-def test_bad_tables_are_refused(specs: tuple[ServiceSpec, ...], match: str) -> None:
-    with pytest.raises(ValueError, match=match):
-        render_units(InstallLayout(), specs)
+def test_the_graphs_environment_settings_and_cell_file_reach_the_units() -> None:
+    graph = _graph(
+        {
+            "a": {"environment": {"A_MODE": "two words", "A_PCT": "50%"}},
+            "b": {"settings": {"rate_hz": 5.0}},
+        },
+        environment={"COMMON": "1"},
+    )
+    units = {n: parse_unit(t) for n, t in render_units(InstallLayout(), graph).items()}
+    a, b = units[unit_name("a")]["Service"], units[unit_name("b")]["Service"]
+    for env in (a["Environment"], b["Environment"]):
+        assert "CABLEROUTE_CELL_FILE=/etc/cableroute/cells/cell.yaml" in env
+        assert "CABLEROUTE_SETTINGS_FILE=/etc/cableroute/settings.yaml" in env
+        assert "COMMON=1" in env
+    assert '"A_MODE=two words"' in a["Environment"]
+    assert '"A_PCT=50%%"' in a["Environment"]  # systemd reads %% as %
+    assert not any(e.startswith("A_") for e in b["Environment"])
 
 
 @pytest.mark.parametrize(
@@ -175,7 +184,7 @@ def test_bad_layouts_are_refused(kwargs: dict[str, object], match: str) -> None:
 
 
 def test_committed_units_are_what_the_generator_renders() -> None:
-    rendered = render_units(InstallLayout())
+    rendered = render_units(InstallLayout(), GRAPH)
     committed = {p.name: p.read_text(encoding="utf-8") for p in COMMITTED.glob("cableroute*")}
     assert set(committed) == set(rendered), "run: cableroute deploy units --prefix deploy/systemd"
     for name, text in rendered.items():
@@ -194,7 +203,7 @@ def test_deploy_units_writes_and_removes_stale_units(tmp_path: Path) -> None:
     assert not stale.exists()
     assert keep.exists()
     layout = InstallLayout(user="cr", cell="c9")
-    for name, text in render_units(layout).items():
+    for name, text in render_units(layout, GRAPH).items():
         assert (tmp_path / name).read_text(encoding="utf-8") == text
 
 
@@ -203,13 +212,13 @@ def test_deploy_units_refuses_a_bad_cell(tmp_path: Path) -> None:
 
 
 def test_tls_passes_each_unit_its_key_and_client_config() -> None:
-    units = {n: parse_unit(t) for n, t in render_units(InstallLayout(tls=True)).items()}
+    units = {n: parse_unit(t) for n, t in render_units(InstallLayout(tls=True), GRAPH).items()}
     router = units[unit_name(ROUTER.name)]["Service"]
     assert router["LoadCredential"] == [
         "credentials.txt:/etc/cableroute/zenoh/credentials.txt",
         "router.key:/etc/cableroute/tls/router.key",
     ]
-    for spec in SERVICE_TABLE:
+    for spec in GRAPH.services:
         service = units[unit_name(spec.name)]["Service"]
         assert service["LoadCredential"] == [f"tls.key:/etc/cableroute/tls/{spec.name}.key"]
         config = f"CABLEROUTE_ZENOH_CONFIG_FILE=/etc/cableroute/tls/{spec.name}.json5"

@@ -11,9 +11,9 @@ import pytest
 import zenoh
 
 from services.commands import deploy
+from services.commands.packaged import default_graph
 from shared import keys
 from shared.errors import ConfigError
-from shared.service_table import SERVICE_TABLE
 from shared.zenoh_acl import (
     EXTRA_PUBLISHERS,
     RouterTls,
@@ -48,7 +48,7 @@ def _cli(argv: list[str]) -> int:
 def test_users_are_the_services_publishers_and_owners() -> None:
     names = users()
     assert len(names) == len(set(names))
-    assert {s.name for s in SERVICE_TABLE} <= set(names)
+    assert {s.name for s in default_graph().services} <= set(names)
     assert {t.publisher for t in keys.TOPICS} <= set(names)
     assert {q.owner for q in keys.QUERIES} <= set(names)
     assert keys.OPERATOR in names
@@ -130,7 +130,10 @@ def test_rendered_file_is_the_settings_with_a_header() -> None:
 
 
 def test_committed_router_config_is_what_the_generator_renders() -> None:
-    expected = render_router_json5("cell1", ["tcp/127.0.0.1:7447"], DEFAULT_DICTIONARY)
+    graph = default_graph()
+    expected = render_router_json5(
+        "cell1", ["tcp/127.0.0.1:7447"], DEFAULT_DICTIONARY, users(graph.names)
+    )
     assert COMMITTED.read_text(encoding="utf-8") == expected, (
         "stale: run cableroute deploy zenoh --out deploy/zenoh"
     )
@@ -162,7 +165,8 @@ def test_deploy_credentials_and_zenoh_commands(tmp_path: Path) -> None:
     assert set(read_dictionary(tmp_path / "c" / "credentials.txt")) == set(users())
     assert _cli(["deploy", "zenoh", "--out", str(tmp_path / "z"), "--cell", "c2"]) == 0
     text = (tmp_path / "z" / "router.json5").read_text(encoding="utf-8")
-    assert text == render_router_json5("c2", ["tcp/127.0.0.1:7447"], DEFAULT_DICTIONARY)
+    names = users(default_graph().names)
+    assert text == render_router_json5("c2", ["tcp/127.0.0.1:7447"], DEFAULT_DICTIONARY, names)
     listen = ["--listen", "tcp/10.0.0.1:7447", "--listen", "tcp/127.0.0.1:7447"]
     assert _cli(["deploy", "zenoh", "--out", str(tmp_path / "z2"), *listen]) == 0
     conf = zenoh.Config.from_file(str(tmp_path / "z2" / "router.json5"))

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from services.commands.experiments import Run, _markdown, _row
-from services.commands.route import held_clips
+from services.commands.route_report import held_clips
 from shared.messages import RouteSummary, SimTruth
 from shared.scene import load_scene
 
