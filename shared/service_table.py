@@ -2,7 +2,9 @@
 
 A graph file is what `cableroute up -f FILE` runs and what `cableroute deploy units` renders
 as systemd units, in the spirit of a compose file. Its services start in the order written
-and stop in reverse; a service's `after` may name only services above it. Paths are
+and stop in reverse; a service's `after` may name only services above it. `optional`
+services start only when asked (`--view` starts the viewer, `--only` may name them), after
+all the others, and get no systemd unit. Paths are
 relative to the graph file. Every model is frozen and refuses unknown fields, so a typo is
 an error naming the field (`load_graph`). To add a service, add a row to a graph file.
 """
@@ -129,7 +131,7 @@ class RouterSpec(_Frozen):
 class Graph(_Frozen):
     """One graph file: the cell's name on the bus, its cell file (given to every service as
     CABLEROUTE_CELL_FILE), the scene a simulated cell is built from, common environment,
-    the router and the services in start order."""
+    the router, the services in start order and the optional services."""
 
     name: str
     cell: str = "cell1"
@@ -138,6 +140,7 @@ class Graph(_Frozen):
     environment: dict[str, str] = Field(default_factory=dict)
     router: RouterSpec = RouterSpec()
     services: tuple[ServiceSpec, ...] = Field(min_length=1)
+    optional: tuple[ServiceSpec, ...] = ()
     source: Path | None = Field(None, description="the file it was read from")
 
     @field_validator("cell")
@@ -153,25 +156,27 @@ class Graph(_Frozen):
     @model_validator(mode="after")
     def _order(self) -> Graph:
         seen: set[str] = set()
-        for spec in self.services:
+        rows = [("services", s) for s in self.services] + [("optional", s) for s in self.optional]
+        for section, spec in rows:
             if spec.name == ROUTER_NAME:
-                raise ValueError(f"services.{ROUTER_NAME}: the name is the router's")
+                raise ValueError(f"{section}.{ROUTER_NAME}: the name is the router's")
             if spec.name in seen:
-                raise ValueError(f"services.{spec.name}: given twice")
+                raise ValueError(f"{section}.{spec.name}: given twice")
             later = [name for name in spec.after if name not in seen]
             if later:
                 raise ValueError(
-                    f"services.{spec.name}.after: {', '.join(later)} not a service above it"
+                    f"{section}.{spec.name}.after: {', '.join(later)} not a service above it"
                 )
             seen.add(spec.name)
         return self
 
     def service(self, name: str) -> ServiceSpec:
-        """The service called `name`."""
-        for spec in self.services:
+        """The service called `name` (of `services` or `optional`)."""
+        for spec in (*self.services, *self.optional):
             if spec.name == name:
                 return spec
-        raise KeyError(f"no service {name!r}; known: {', '.join(self.names)}")
+        known = [s.name for s in (*self.services, *self.optional)]
+        raise KeyError(f"no service {name!r}; known: {', '.join(known)}")
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -183,11 +188,24 @@ class Graph(_Frozen):
         them); KeyError naming an unknown one."""
         for name in names:
             self.service(name)
-        kept = [s for s in self.services if s.name in names]
+        kept = [s for s in (*self.services, *self.optional) if s.name in names]
         trimmed = [
             s.model_copy(update={"after": tuple(a for a in s.after if a in names)}) for s in kept
         ]
-        return self.model_copy(update={"services": tuple(trimmed)})
+        left = tuple(s for s in self.optional if s.name not in names)
+        return self.model_copy(update={"services": tuple(trimmed), "optional": left})
+
+    def with_optional(self, name: str) -> Graph:
+        """The graph with its optional service `name` started last (unchanged when it is
+        already a service); KeyError naming an unknown one."""
+        if name in self.names:
+            return self
+        spec = next((s for s in self.optional if s.name == name), None)
+        if spec is None:
+            known = ", ".join(s.name for s in self.optional) or "none"
+            raise KeyError(f"no optional service {name!r} in graph {self.name} (has: {known})")
+        left = tuple(s for s in self.optional if s.name != name)
+        return self.model_copy(update={"services": (*self.services, spec), "optional": left})
 
     @property
     def simulated(self) -> bool:
@@ -195,13 +213,27 @@ class Graph(_Frozen):
         return any(s.module == "services.sim_cell" for s in self.services)
 
 
-def _where(loc: tuple[int | str, ...], services: list[str]) -> str:
+def _where(loc: tuple[int | str, ...], names: dict[str, list[str]]) -> str:
     """A pydantic error location as the graph file spells it (services by name)."""
     parts = [str(p) for p in loc]
-    if len(parts) >= 2 and parts[0] == "services" and parts[1].isdigit():
-        index = int(parts[1])
-        parts[1] = services[index] if index < len(services) else parts[1]
+    if len(parts) >= 2 and parts[0] in names and parts[1].isdigit():
+        index, section = int(parts[1]), names[parts[0]]
+        parts[1] = section[index] if index < len(section) else parts[1]
     return ".".join(parts)
+
+
+def _rows(where: str, section: str, data: Any) -> list[dict[str, Any]]:
+    """The services of a section (name: settings) as rows with their name."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: {section}: a mapping of service name to its settings")
+    rows = []
+    for name, body in data.items():
+        if body is not None and not isinstance(body, dict):
+            raise ConfigError(f"{where}: {section}.{name}: a mapping")
+        if body is not None and "name" in body:
+            raise ConfigError(f"{where}: {section}.{name}.name: the key above is the name")
+        rows.append({"name": name, **(body or {})})
+    return rows
 
 
 def parse_graph(data: Any, source: Path) -> Graph:
@@ -209,20 +241,13 @@ def parse_graph(data: Any, source: Path) -> Graph:
     where = f"graph {source}"
     if not isinstance(data, dict):
         raise ConfigError(f"{where}: a graph file must be a mapping")
-    services = data.get("services")
-    if not isinstance(services, dict):
-        raise ConfigError(f"{where}: services: a mapping of service name to its settings")
-    names = [str(n) for n in services]
-    rows = []
-    for name, body in services.items():
-        if body is not None and not isinstance(body, dict):
-            raise ConfigError(f"{where}: services.{name}: a mapping")
-        if body is not None and "name" in body:
-            raise ConfigError(f"{where}: services.{name}.name: the key above is the name")
-        rows.append({"name": name, **(body or {})})
+    sections = {"services": _rows(where, "services", data.get("services"))}
+    if "optional" in data:
+        sections["optional"] = _rows(where, "optional", data["optional"])
+    names = {key: [str(row["name"]) for row in rows] for key, rows in sections.items()}
     source = source.resolve()
     folder = source.parent
-    fields = {**data, "services": rows, "source": source}
+    fields = {**data, **sections, "source": source}
     for key in ("cell_file", "scene"):
         if isinstance(data.get(key), str):
             fields[key] = (folder / data[key]).resolve()

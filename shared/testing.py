@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from shared.gripper import GripperGeometry
 from shared.messages import (
     CableShape,
     CollisionEvent,
@@ -40,9 +41,9 @@ from shared.messages import (
     TactileFrame,
     TactileRaw,
 )
-from shared.messages.codes import ErrorCode, GripperPart, OutcomeCause, SolidKind
+from shared.messages.codes import ErrorCode, OutcomeCause, SolidKind
 from shared.messages.robot import CommandStatus, MotionStatus
-from shared.params import FieldParams, GripperGeometry
+from shared.params import FieldParams
 from shared.scene import Scene, parse_scene
 
 PAPER_CABLE = {
@@ -115,7 +116,7 @@ def example_messages(rng: np.random.Generator) -> list[Message]:
         GripperCommand(command_id=5, opening_m=0.008),
         StopCommand(reason="test", source="pytest"),
         CollisionEvent(
-            body=GripperPart.PAD0,
+            body="pad0",
             solid=SolidKind.CLIP,
             solid_index=1,
             position_m=rng.normal(size=3),
@@ -205,7 +206,7 @@ def example_messages(rng: np.random.Generator) -> list[Message]:
             moving=True,
             contacts=(
                 SimContact(
-                    body=GripperPart.PALM,
+                    body="palm",
                     solid=SolidKind.OBSTACLE,
                     solid_index=0,
                     position_m=rng.normal(size=3),

@@ -29,3 +29,6 @@ services:
   routing_supervisor:
     about: the routing loop (Fig. 6)
     after: [tactile_gateway, robot_gateway, shape_estimator, field_planner]
+optional:                               # started only when asked, after all the others
+  viewer:                               # `up --view PORT` / `route --view PORT`
+    about: live Foxglove view of the cell (WebSocket, VIEWER_PORT)

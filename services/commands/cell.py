@@ -1,4 +1,5 @@
-"""`cableroute health`, `cableroute stop`, and one command per service of the shipped graph."""
+"""`cableroute health`, `cableroute stop`, and one command per service of the shipped graph
+(its optional services too)."""
 
 from __future__ import annotations
 
@@ -113,7 +114,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     stop.add_argument("--timeout-s", type=float, default=2.0)
     stop.set_defaults(func=lambda a: asyncio.run(_stop(a)))
 
-    for spec in default_graph().services:
+    graph = default_graph()
+    for spec in (*graph.services, *graph.optional):
         p = sub.add_parser(spec.name, help=f"run the {spec.name} service ({spec.about})")
         p.add_argument("--config", help="settings file")
         p.set_defaults(func=_run_service)

@@ -31,6 +31,7 @@ import yaml
 
 from services.commands.cell_room import refusal
 from services.commands.exit_codes import EXIT_BAD_INPUT, code_for, fail
+from services.commands.live_view import add_view_option, view_url, with_view
 from services.commands.outputs import output_file, picture_file
 from services.commands.packaged import HARDWARE_SIM_GRAPH, default_graph
 from services.commands.route_await import route_on
@@ -169,6 +170,12 @@ def _run(args: argparse.Namespace) -> int:
         return fail(
             "route", f"refused: scene {scene.name} in cell {cell.name}: {why}", EXIT_BAD_INPUT
         )
+    try:
+        graph, env = with_view(graph, {}, args.view)
+    except KeyError as exc:
+        return fail("route", f"--view: {exc.args[0]}", EXIT_BAD_INPUT)
+    if args.view is not None:
+        print(f"live view          {view_url(args.view)}", flush=True)
     log_dir = Path(
         args.log_dir or f"recordings/logs/route-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}"
     )
@@ -180,6 +187,7 @@ def _run(args: argparse.Namespace) -> int:
                 args.strategy,
                 timeout_s=args.timeout_s,
                 graph=graph,
+                env=env,
                 log_dir=log_dir,
                 on_status=lambda _, status: line.show(status),
             )
@@ -220,5 +228,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "placed by this cell file (e.g. deploy/cells/sim-devices.yaml; set "
         "CABLEROUTE_RWS_PASSWORD)",
     )
+    add_view_option(p)
     add_planner_overrides(p)
     p.set_defaults(func=_run)

@@ -3,7 +3,7 @@
 The scene (default: the one the cell was brought up with) is placed by the cell's cell file
 and refused, exit 2 with one line, when its route would leave the workspace box, as `route`
 does. A simulated cell was built from one scene: another scene (other clips, cable,
-obstacles or gripper) is refused; its planner settings may differ. Then a RouteStart goes
+or obstacles) is refused; its planner settings may differ. Then a RouteStart goes
 to the routing supervisor, a live status line shows the route, and the summary and the
 picture come as from `route`. Exit codes as `route`: 0 routed (and, in a simulated cell,
 every inserted clip holding the hose in the truth), 1 not routed, 2 bad input, 3 the route
@@ -32,10 +32,9 @@ from shared.scene import Scene, load_scene
 
 
 def world_of(scene: Scene) -> dict[str, Any]:
-    """What a simulated cell builds from a scene: cable, clips, obstacles, gripper."""
-    data = scene.model_dump(mode="json", exclude={"name", "planner"})
-    data["gripper"] = scene.planner.gripper.model_dump(mode="json")
-    return data
+    """What a simulated cell builds from a scene: cable, clips, obstacles (the gripper is
+    the cell file's)."""
+    return scene.model_dump(mode="json", exclude={"name", "planner"})
 
 
 def _scene_path(args: argparse.Namespace, where: Target) -> Path:

@@ -26,6 +26,7 @@ import yaml
 
 from services.commands.cell_args import cell_name, graph_of, state_dir_arg
 from services.commands.exit_codes import EXIT_CANNOT_RUN, EXIT_DONE, fail, from_service, one_line
+from services.commands.live_view import add_view_option, view_url, with_view
 from shared.cell_config import load_cell
 from shared.errors import CableRouteError, ConfigError
 from shared.graph_env import graph_environment
@@ -44,7 +45,7 @@ from shared.run_state import (
     snapshot,
     write_state,
 )
-from shared.scene import load_scene
+from shared.scene import Scene, load_scene
 from shared.service_table import DEFAULT_PORT, Graph
 from shared.zenoh_acl import local_secure_cell
 
@@ -108,10 +109,33 @@ def _up(args: argparse.Namespace) -> int:
         return fail("up", f"--only: {exc.args[0]}", 2)
 
 
-def _bring_up(args: argparse.Namespace, announce: _Announce) -> int:
-    graph = graph_of(args)
+def _graph_and_view(args: argparse.Namespace) -> tuple[Graph, dict[str, str]]:
+    """The graph of -f/--only, with the viewer when --view, and the viewer's environment."""
+    try:
+        graph, view_env = with_view(graph_of(args), {}, args.view)
+    except KeyError as exc:
+        if args.view is None:
+            raise
+        raise ConfigError(f"--view: {exc.args[0]}") from None
     if args.port is not None and graph.router.connect is not None:
         raise ConfigError(f"--port: the router of graph {graph.name} is {graph.router.connect}")
+    return graph, view_env
+
+
+def _fresh_run(folder: Path, scene: Scene | None) -> tuple[Path, Path | None]:
+    """Empty the logs folder and write the scene the services get; (logs, scene file)."""
+    logs = folder / LOG_DIR
+    shutil.rmtree(logs, ignore_errors=True)
+    logs.mkdir()
+    if scene is None:
+        return logs, None
+    given = folder / SCENE_FILE
+    given.write_text(yaml.safe_dump(scene.model_dump(mode="json")), encoding="utf-8")
+    return logs, given
+
+
+def _bring_up(args: argparse.Namespace, announce: _Announce) -> int:
+    graph, view_env = _graph_and_view(args)
     cell = args.cell or graph.cell
     folder = _folder(args, cell)
     cell_file = load_cell(graph.cell_file)
@@ -127,14 +151,8 @@ def _bring_up(args: argparse.Namespace, announce: _Announce) -> int:
         return fail("up", why, EXIT_CANNOT_RUN)
     secure = folder / "secure"
     try:
-        logs = folder / LOG_DIR
-        shutil.rmtree(logs, ignore_errors=True)
-        logs.mkdir()
-        given = None
-        if scene is not None:
-            given = folder / SCENE_FILE
-            given.write_text(yaml.safe_dump(scene.model_dump(mode="json")), encoding="utf-8")
-        env = graph_environment(graph, folder, given)
+        logs, given = _fresh_run(folder, scene)
+        env = {**graph_environment(graph, folder, given), **view_env}
         external = graph.router.connect
         port = None if external else (args.port or graph.router.port or DEFAULT_PORT)
         endpoint = external or f"tcp/127.0.0.1:{port}"
@@ -173,6 +191,8 @@ def _bring_up(args: argparse.Namespace, announce: _Announce) -> int:
 
         def on_up() -> None:
             announce.up()
+            if args.view is not None:
+                print(f"live view on {view_url(args.view)}", flush=True)
             print(f"state and logs in {folder}; stop with `cableroute down`", flush=True)
 
         code = asyncio.run(launch(launcher, on_up))
@@ -206,6 +226,8 @@ def _detach(args: argparse.Namespace, graph: Graph, cell: str, folder: Path) -> 
         argv += ["--port", str(args.port)]
     if args.secure:
         argv.append("--secure")
+    if args.view is not None:
+        argv += ["--view", str(args.view)]
     log_path = folder / LAUNCHER_LOG
     read_end, write_end = os.pipe()
     log_fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_CLOEXEC, 0o600)
@@ -232,6 +254,8 @@ def _detach(args: argparse.Namespace, graph: Graph, cell: str, folder: Path) -> 
         print(f"cell {cell} up on {state.endpoint}, detached (launcher pid {pid})")
         if args.secure and state.operator_env is not None:
             print(f"operator: set -a; . {state.operator_env}; set +a")
+        if args.view is not None:
+            print(f"live view on {view_url(args.view)}")
         print(f"state and logs in {folder}; stop with `cableroute down`")
         return EXIT_DONE
     _, status = os.waitpid(pid, 0)
@@ -323,6 +347,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     up.add_argument(
         "--secure", action="store_true", help="router with fresh passwords and access control"
     )
+    add_view_option(up)
     state_dir_arg(up)
     up.add_argument("--ready-fd", type=int, help=argparse.SUPPRESS)
     up.set_defaults(func=_up)

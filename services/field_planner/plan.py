@@ -6,10 +6,17 @@ rules A/B/C, reshaping and mirroring (`field`), the fixed-step gradient planner
 (`planner`), the path's heights (`PotentialField.path_height`), the cubic fit and the goal
 poses with the Slerp from Q_E to Q_G (`path`).
 
-The gripper's finger width grows every solid by w/2 in the field (`repulsive.py`) and
-sets the clearance reported with the result (`clearance.py`); a TCP that starts inside a
-grown solid (right after clipping, say) is pushed out of it, and the clearance is then
-negative at the start of the path.
+The whole gripper (pads and fingers at the sliding opening, palm, housing, wrist:
+`shared.gripper.GripperGeometry.stack`) grows every solid in the field by the reach of the
+bodies that meet it (`field.py`), and every body's gap to every solid sets the clearance
+reported with the result (`clearance.py`); a TCP that starts inside a grown solid (right
+after clipping, say) is pushed out of it, and the clearance is then negative at the start
+of the path. Where the cable runs closer to a tall solid than the palm reaches, O_T moves
+out of the palm's core and the TCP pushes the cable aside (docs/gripper-in-the-field.md).
+The footprints hold for the gripper leaning as far as it may during the step
+(`lean_of_step`, `shared.footprint.Lean`): pitched by the largest of the TCP's pitch, Q_G's
+and the cable's along S_F from the TCP to O_G (the fingers keep x_E along the cable), and
+rolled by the TCP's or Q_G's roll.
 
 Which planner points are fitted: when O_T is reached, the points from p_E with the last one
 moved onto O_T (it is within the tolerance), so the path ends at the target; otherwise the
@@ -32,7 +39,9 @@ from services.field_planner.target import find_target, out_of_cores
 from shared import rotations
 from shared.arrays import F64Array
 from shared.curve import CableCurve
-from shared.params import FieldParams, GripperGeometry
+from shared.footprint import Lean
+from shared.gripper import GripperGeometry
+from shared.params import FieldParams
 from shared.scene import Clip, Scene
 
 __all__ = [
@@ -105,6 +114,37 @@ def _of_clip(clip: Clip) -> Obstruction:
     return Obstruction(np.array(clip.position_m), clip.radius_m)
 
 
+_PITCH_SAMPLES = 16
+
+
+def lean_of_step(
+    axes: F64Array,
+    q_g: F64Array,
+    curve: CableCurve | None,
+    tcp_arc_m: float | None,
+    global_arc_m: float | None,
+) -> Lean:
+    """The largest lean of the approach axis during the step (`shared.footprint.Lean`):
+    z_E's horizontal components along and across x_E's horizontal direction, for the TCP
+    now (axes (3, 3), columns x, y, z) and at Q_G, and along it the cable's pitch |t_z| on
+    S_F from the TCP to O_G (the fingers keep x_E along the cable)."""
+    along = across = 0.0
+    for frame in (axes, rotations.matrix(q_g)):
+        x = frame[:2, 0]
+        norm = float(np.hypot(x[0], x[1]))
+        x_dir = x / norm if norm > 1e-6 else np.array([1.0, 0.0])
+        z = frame[:2, 2]
+        along = max(along, abs(float(z @ x_dir)))
+        across = max(across, abs(float(z[1] * x_dir[0] - z[0] * x_dir[1])))
+    if curve is not None and tcp_arc_m is not None and global_arc_m is not None:
+        lo, hi = sorted((tcp_arc_m, global_arc_m))
+        t = np.asarray(curve.tangent(np.linspace(lo, hi, _PITCH_SAMPLES)), dtype=np.float64)
+        t = t.reshape(-1, 3)
+        along = max(along, float((np.abs(t[:, 2]) / np.linalg.norm(t, axis=1)).max()))
+    scale = min(1.0, (1.0 - 1e-9) / max(float(np.hypot(along, across)), 1e-300))
+    return Lean(along * scale, across * scale)
+
+
 def plan_step(
     tcp_position_m: F64Array,
     tcp_orientation_wxyz: F64Array,
@@ -126,7 +166,7 @@ def plan_step(
     grasp point before a clip lies inside that region, short of the clip's body, and the
     region's ring is a local minimum the planner stops in, short of it (Configuration I
     with d_h ≥ 7 cm). Raises ValueError for non-finite input, a zero quaternion, Δχ ≤ 0, or
-    a falloff d_h not larger than an obstruction's r + w/2.
+    a falloff d_h not larger than an obstruction's r plus the fingers' reach.
     """
     p_e = np.asarray(tcp_position_m, dtype=np.float64)
     q_e = np.asarray(tcp_orientation_wxyz, dtype=np.float64)
@@ -148,12 +188,17 @@ def plan_step(
         for a in approached
         if np.linalg.norm(o_t_xy - a.top_m[:2]) > a.falloff_or(params.falloff_m)
     ]
-    half_width = gripper.reach_m
+    if curve is not None and target.global_arc_m is not None:
+        q_g = goal_orientation(curve.tangent(target.global_arc_m), y_e, z_e)
+    else:
+        q_g = q_e
+    bodies = gripper.stack()
+    lean = lean_of_step(axes, q_g, curve, tcp_arc_m, target.global_arc_m)
     # The field's cores are 1 mm wider than the clearance the result must keep: the fixed
     # 4 mm steps can graze a core's edge by a fraction of a millimetre.
-    core_extra = half_width + _CORE_MARGIN_M
-    reachable = out_of_cores(target.target_m, p_e, obstructions, core_extra)
-    pf = build_field(p_e, reachable, obstructions, params, core_extra, heading_xy=x_e[:2])
+    grown = bodies.widened(_CORE_MARGIN_M)
+    reachable = out_of_cores(target.target_m, p_e, obstructions, grown, lean)
+    pf = build_field(p_e, reachable, obstructions, params, grown, x_e[:2], lean)
     o_t = pf.target_m
     raw = walk(
         pf,
@@ -171,17 +216,13 @@ def plan_step(
     else:
         to_fit = steps[: raw.closest_index + 1]
     fitted = fit_path(to_fit, max_deviation_m=params.step_m)
-    if min_gap_m(fitted.points_m, pf.obstructions, half_width) < min(
-        0.0, min_gap_m(to_fit, pf.obstructions, half_width)
+    if min_gap_m(fitted.points_m, pf.obstructions, bodies, lean) < min(
+        0.0, min_gap_m(to_fit, pf.obstructions, bodies, lean)
     ):
         # The smooth fit (within a step of the points) cut into a grown solid the planner's
         # own points kept out of: move through the points themselves.
         fitted = FittedPath(np.asarray(to_fit, dtype=np.float64), "points")
 
-    if curve is not None and target.global_arc_m is not None:
-        q_g = goal_orientation(curve.tangent(target.global_arc_m), y_e, z_e)
-    else:
-        q_g = q_e
     blend = params.slerp_blend
     if blend is None:
         blend = params.w_global / (params.w_local + params.w_global)
@@ -204,6 +245,6 @@ def plan_step(
         n_steps=len(steps) - 1,
         global_at_curve_end=target.global_at_curve_end,
         path_fit=fitted.fit,
-        clearance_m=min_gap_m(fitted.points_m, pf.obstructions, half_width),
+        clearance_m=min_gap_m(fitted.points_m, pf.obstructions, bodies, lean),
         field=pf,
     )

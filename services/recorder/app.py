@@ -35,7 +35,7 @@ log = logging.getLogger("cableroute.recorder")
 
 _MAX_ATTEMPTS = 100
 # Whose `<SERVICE>_` variables configure the cell (beside the graph's services).
-SERVICE_NAMES = (*keys.SERVICES, keys.SIM_CELL, keys.SIM_DEVICES, keys.RECORDER)
+SERVICE_NAMES = (*keys.SERVICES, keys.SIM_CELL, keys.SIM_DEVICES, keys.RECORDER, keys.VIEWER)
 
 
 def open_recording(settings: Settings, started: datetime) -> tuple[McapSink, Path]:

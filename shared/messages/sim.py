@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from shared.arrays import F64Array, NdArray, Points3
 from shared.messages.base import Message, Pose, QuaternionPath
-from shared.messages.codes import GripperPart, SolidKind
+from shared.messages.codes import GRIPPER_PART_PATTERN, GripperPart, SolidKind
 
 Vec3Array = Annotated[F64Array, NdArray("float64", shape=(3,))]
 PadForces = Annotated[F64Array, NdArray("float64", shape=(2, 5, 4))]
@@ -26,7 +26,7 @@ class SimContact(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    body: GripperPart
+    body: GripperPart = Field(pattern=GRIPPER_PART_PATTERN, max_length=32)
     solid: SolidKind
     solid_index: int = Field(ge=0)
     position_m: Vec3Array

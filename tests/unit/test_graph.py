@@ -134,3 +134,33 @@ def test_settings_in_the_graph_and_in_the_environment_are_refused(
     g = graph({"a": {"settings": {"rate_hz": 5.0}}})
     with pytest.raises(ConfigError, match="give the settings in one place"):
         graph_environment(g, tmp_path, None)
+
+
+def test_an_optional_service_starts_only_when_asked_and_last() -> None:
+    g = graph({"a": None, "b": {"after": ["a"]}}, optional={"v": {"after": ["a"]}})
+    assert g.names == ("a", "b")
+    assert g.service("v").after == ("a",)
+    viewed = g.with_optional("v")
+    assert viewed.names == ("a", "b", "v")
+    assert viewed.optional == ()
+    assert viewed.with_optional("v") == viewed
+    assert g.only(["v", "a"]).names == ("a", "v")
+    with pytest.raises(KeyError, match="no optional service 'x' in graph g"):
+        g.with_optional("x")
+
+
+def test_an_optional_service_is_checked_like_the_others() -> None:
+    assert refusal({"a": None}, optional={"a": None}) == "optional.a: given twice"
+    assert refusal({"a": None}, optional={"v": {"after": ["w"]}}) == (
+        "optional.v.after: w not a service above it"
+    )
+    assert refusal({"a": None}, optional={"v": {"bogus": 1}}) == (
+        "optional.v.bogus: Extra inputs are not permitted"
+    )
+
+
+def test_the_shipped_graphs_have_the_viewer_for_view() -> None:
+    for name in ("sim.yaml", HARDWARE_SIM_GRAPH):
+        g = default_graph(name)
+        assert "viewer" not in g.names
+        assert g.with_optional("viewer").names[-1] == "viewer"

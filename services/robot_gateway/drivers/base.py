@@ -18,7 +18,7 @@ from shared.messages.codes import GripperPart, SolidKind
 class Contact:
     """The gripper touching something it must not (reported by the device or simulation)."""
 
-    body: GripperPart
+    body: GripperPart  # pad0, pad1, finger0, finger1 or a block of the cell's gripper
     solid: SolidKind
     solid_index: int  # 0-based, in the scene's clips or obstacles
     position_m: F64Array  # (3,)

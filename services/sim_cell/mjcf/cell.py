@@ -13,7 +13,7 @@ from services.sim_cell.mjcf.hose import hose_xml
 from services.sim_cell.mjcf.layout import CaptureSite, Clamp, HoseLayout, held_vertices, make_layout
 from services.sim_cell.mjcf.shape import initial_shape
 from shared.arrays import F64Array
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import Clip, Obstacle, Scene
 
 

@@ -16,7 +16,8 @@ from services.field_planner.path import (
     goal_poses,
 )
 from shared.curve import CableCurve
-from shared.params import FieldParams, GripperGeometry
+from shared.gripper import GripperGeometry
+from shared.params import FieldParams
 
 from .scenes import IDENTITY, START
 

@@ -10,7 +10,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from services.field_planner import Obstruction, PlanOutcome, build_field, plan_step
-from shared.params import FieldParams, GripperGeometry
+from shared.gripper import GripperGeometry
+from shared.params import FieldParams
 
 from .scenes import IDENTITY, START, configuration_iii, quat_z, worst_gap_m
 
@@ -54,6 +55,7 @@ def test_path_keeps_clear_of_an_obstacle_in_the_way(ascending: bool, offset: flo
     assert r.outcome is PlanOutcome.REACHED
     assert worst_gap_m(r.path_m, ob, HALF) >= 0.0
     assert worst_gap_m(r.goal_positions_m, ob, HALF) >= 0.0
+    assert r.clearance_m >= 0.0  # every body, leaning with the 11° pitch
     # the TCP height goes from z_E to z_OT without leaving that band
     assert r.path_m[0, 2] == pytest.approx(START[2])
     assert r.path_m[-1, 2] == pytest.approx(r.target_m[2])

@@ -11,7 +11,7 @@ import pytest
 from services.sim_cell.mjcf.cell import scene_model
 from services.sim_cell.mjcf.layout import held_vertices
 from services.sim_cell.mjcf.shape import span_curve
-from shared.params import GripperGeometry
+from shared.gripper import GripperGeometry
 from shared.scene import load_scene
 
 from .cells import capture_scene
