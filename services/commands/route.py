@@ -9,7 +9,9 @@ truth agrees that every intermediate clip holds the hose (the supervisor
 checks by touch that the cable is still beside a clip it has filled, which a clip that
 missed the cable does not fail). Exit status: 0 routed and holding, 1 not routed, 2 bad
 input (a scene, cell file or output path; a service refusing its settings), 3 the route could
-not run (the cell did not come up, no summary within --timeout-s).
+not run (the cell did not come up, no summary within --timeout-s). `--video OUT.mp4` renders
+the route from its recording once the cell is down (`recording_video`), never during it; a
+video that cannot be made gives its error's code when the route itself succeeded.
 
 Before anything starts, the scene is placed in the cell (a board-frame scene by its own
 board pose, else by the cell file's `board`) and refused, exit code 2 and one line naming
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import os
 import tempfile
 import time
 from collections.abc import Awaitable, Callable
@@ -30,9 +33,9 @@ from typing import Any
 import yaml
 
 from services.commands.cell_room import refusal
-from services.commands.exit_codes import EXIT_BAD_INPUT, code_for, fail
+from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_DONE, code_for, fail
 from services.commands.live_view import add_view_option, view_url, with_view
-from services.commands.outputs import output_file, picture_file
+from services.commands.outputs import output_file, picture_file, video_file
 from services.commands.packaged import HARDWARE_SIM_GRAPH, default_graph
 from services.commands.route_await import route_on
 from services.commands.route_report import StatusLine, report
@@ -155,6 +158,14 @@ def _graph(args: argparse.Namespace) -> Graph:
     return graph.model_copy(update={"cell_file": Path(cell_file).resolve()})
 
 
+def _recordings_dir(graph: Graph) -> Path:
+    """Where the graph's recorder writes: its own environment, the graph's, this process's."""
+    env = {**os.environ, **graph.environment}
+    if "recorder" in graph.names:
+        env.update(graph.service("recorder").environment)
+    return Path(env.get("RECORDER_OUTPUT_DIR", "recordings")).resolve()
+
+
 def _run(args: argparse.Namespace) -> int:
     setup_logging("route", "WARNING", "text")
     try:
@@ -163,6 +174,7 @@ def _run(args: argparse.Namespace) -> int:
         scene = with_overrides(load_scene(args.scenario, cell.board), args)
         json_file = None if args.json is None else output_file(args.json)
         picture = picture_file(args.plot or f"route-{scene.name}.png")
+        video = None if args.video is None else video_file(args.video)
     except ConfigError as exc:  # a SceneError is one
         return fail("route", exc, EXIT_BAD_INPUT)
     why = refusal(scene, cell)
@@ -176,6 +188,9 @@ def _run(args: argparse.Namespace) -> int:
         return fail("route", f"--view: {exc.args[0]}", EXIT_BAD_INPUT)
     if args.view is not None:
         print(f"live view          {view_url(args.view)}", flush=True)
+    recordings = _recordings_dir(graph)
+    before = set(recordings.glob("route_*.mcap"))
+    env["RECORDER_OUTPUT_DIR"] = str(recordings)  # where to find this route's recording
     log_dir = Path(
         args.log_dir or f"recordings/logs/route-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}"
     )
@@ -199,6 +214,11 @@ def _run(args: argparse.Namespace) -> int:
     line.close()
     code = report(scene, summary, truth, picture=picture, json_file=json_file)
     print(f"service logs       {log_dir}")
+    if video is not None:
+        from services.commands.recording_video import video_of_route
+
+        made = video_of_route(sorted(set(recordings.glob("route_*.mcap")) - before), video)
+        code = made if code == EXIT_DONE else code
     return code
 
 
@@ -210,6 +230,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--json", help="write the summary as JSON here")
     p.add_argument("--plot", help="picture file (default route-<scene>.png)")
     p.add_argument("--timeout-s", type=float, default=600.0)
+    p.add_argument("--video", metavar="OUT.mp4", help="render the route from its recording")
     p.add_argument(
         "--log-dir",
         help="every service's log goes here (default recordings/logs/route-<UTC time>)",

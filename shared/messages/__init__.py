@@ -20,6 +20,7 @@ from shared.messages.robot import (
     StopCommand,
 )
 from shared.messages.routing import (
+    PhaseStart,
     RouteStart,
     RouteSummary,
     RoutingEvent,
@@ -55,6 +56,7 @@ __all__ = [
     "MotionRequest",
     "MotionStatus",
     "OutcomeCause",
+    "PhaseStart",
     "PlanRequest",
     "PlanResult",
     "Pose",
