@@ -17,7 +17,8 @@ import numpy as np
 
 from shared import keys
 from shared.abort_reasons import AbortReason
-from shared.bus import Subscription, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Subscription
 from shared.messages import (
     MotionStatus,
     RobotState,

@@ -24,7 +24,8 @@ import pytest
 
 from services.commands.packaged import default_graph
 from shared import keys
-from shared.bus import Subscription, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Subscription
 from shared.errors import BusError, RequestError
 from shared.launcher import free_port, running_cell
 from shared.messages import Empty, Health, Message, RobotState, SimRobotState, TactileFrame

@@ -42,7 +42,8 @@ import pytest
 from services.commands.packaged import default_graph
 from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
-from shared.bus import Subscription, ZenohBus
+from shared.bus import ZenohBus
+from shared.bus_endpoints import Subscription
 from shared.launcher import running_cell
 from shared.messages import (
     CommandStatus,
