@@ -1,12 +1,16 @@
-"""`--view PORT` of `route` and `up`: the cell with the viewer service, live in Foxglove."""
+"""`--view PORT` of `route` and `up`: the cell with the viewer service, live in Foxglove.
+
+The viewer is an optional service of the graph file (its `optional` section): `--view`
+starts it last, on 127.0.0.1:PORT.
+"""
 
 from __future__ import annotations
 
 import argparse
 import socket
-from collections.abc import Sequence
 
-from shared.service_table import VIEWER, ServiceSpec
+from shared import keys
+from shared.service_table import Graph
 
 VIEW_HOST = "127.0.0.1"
 LAYOUT = "deploy/foxglove/cableroute-layout.json"
@@ -41,14 +45,16 @@ def add_view_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def with_view(
-    specs: Sequence[ServiceSpec], env: dict[str, str], port: int | None
-) -> tuple[tuple[ServiceSpec, ...], dict[str, str]]:
-    """The services and environment with the viewer on `port` (unchanged for None)."""
+def with_view(graph: Graph, env: dict[str, str], port: int | None) -> tuple[Graph, dict[str, str]]:
+    """The graph and environment with the viewer on `port` (unchanged for None); KeyError
+    when the graph has no viewer service."""
     if port is None:
-        return tuple(specs), env
-    rows = tuple(specs) if VIEWER in specs else (*specs, VIEWER)
-    return rows, {**env, "VIEWER_HOST": VIEW_HOST, "VIEWER_PORT": str(port)}
+        return graph, env
+    return graph.with_optional(keys.VIEWER), {
+        **env,
+        "VIEWER_HOST": VIEW_HOST,
+        "VIEWER_PORT": str(port),
+    }
 
 
 def view_url(port: int) -> str:

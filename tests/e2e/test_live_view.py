@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from services.commands.live_view import view_url, with_view
+from services.commands.packaged import default_graph
 from services.commands.route import route_once
 from shared.bus import ZenohBus
 from shared.gripper import GripperGeometry
 from shared.launcher import Launcher, free_port
 from shared.scene import load_scene
-from shared.service_table import SERVICE_TABLE
 from shared.testing_foxglove import FoxgloveClient, Received
 
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
@@ -31,7 +31,7 @@ async def test_a_foxglove_client_sees_the_scene_and_the_hose_during_a_route(
 ) -> None:
     scene = load_scene(REPO / "deploy" / "scenarios" / "default.yaml")
     port = free_port()
-    specs, env = with_view(SERVICE_TABLE, {"RECORDER_OUTPUT_DIR": str(tmp_path)}, port)
+    graph, env = with_view(default_graph(), {"RECORDER_OUTPUT_DIR": str(tmp_path)}, port)
     seen: dict[str, list[Received]] = {}
     all_seen = asyncio.Event()
     subscribed = asyncio.Event()
@@ -59,7 +59,7 @@ async def test_a_foxglove_client_sees_the_scene_and_the_hose_during_a_route(
             timeout_s=300,
             cell="e2e-view",
             env=env,
-            specs=specs,
+            graph=graph,
             on_up=on_up,
             ready_timeout_s=READY_TIMEOUT_S,
         )
