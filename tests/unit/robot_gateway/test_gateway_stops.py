@@ -8,8 +8,8 @@ import asyncio
 import numpy as np
 import pytest
 
-from services.robot_gateway.app import Gateway
 from services.robot_gateway.drivers.base import PathCommand, RobotSample
+from services.robot_gateway.gateway import Gateway
 from services.robot_gateway.settings import Settings
 from shared import keys
 from shared.bus_endpoints import Subscription
