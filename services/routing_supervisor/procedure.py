@@ -272,19 +272,27 @@ class Procedure:
         """Close in small steps until the pads feel the cable: that opening is D."""
         self.machine.goto(S.CLOSING)
         await self.link.gripper(self.s.closing_start_m, self.s.slide_force_n)
-        params = ClosingParams(max_opening_m=self.act.requests.geometry.max_opening_m, touch=touch)
         opening = self.s.closing_start_m
+        max_opening = self.act.requests.geometry.max_opening_m
+        params = ClosingParams(max_opening_m=max_opening, start_opening_m=opening, touch=touch)
+        start = await self.inputs.tcp()
+        shifted = 0.0  # the TCP's shift along its y axis, onto the cable (closing.py)
         while True:
             frame = await self.inputs.new_frames(3)
-            decision = closing_step(opening, frame.forces_n, params)
+            decision = closing_step(opening, frame.forces_n, params, shifted)
             if decision.outcome is ClosingOutcome.DONE:
                 r.opening_d_m = decision.opening_m
                 break
             if decision.outcome is ClosingOutcome.FAILED:
                 raise Abort(AbortReason.CLOSING_FAILED, decision.reason)
+            if decision.outcome is ClosingOutcome.SHIFT:
+                shifted += decision.shift_m
+                onto = TcpPose(start.position_m + shifted * start.y_axis, start.quat_wxyz)
+                await self.link.move([onto], self.s.approach_speed_m_s, "centre on the cable")
+                continue
             opening = decision.opening_m
             await self.link.gripper(opening, self.s.slide_force_n)
-        log.info("found D", extra={"opening_m": r.opening_d_m})
+        log.info("found D", extra={"opening_m": r.opening_d_m, "shifted_m": shifted})
 
     # ------------------------------------------------------------------ one step
     async def _step(self, r: Route, touch: TouchParams) -> None:
