@@ -3,6 +3,7 @@ a cable that lies off it, and fails cleanly."""
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 
@@ -46,15 +47,15 @@ def run_closing(
     raise AssertionError(f"closing did not end within {limit} calls")
 
 
-def stalled(opening_m: float, offset_m: float, limit_n: float) -> float:
-    """The opening (m) at which coupled fingers commanded to `opening_m` stop on a rigid
-    cable `offset_m` off the TCP along y: the near pad alone carries both fingers' force
-    limit `limit_n` (N) there, or the commanded opening if that is wider."""
+@functools.cache
+def stall_opening_m(offset_m: float, limit_n: float) -> float:
+    """The opening (m) at which coupled fingers stop on a rigid cable `offset_m` off the TCP
+    along y: there the near pad alone carries both fingers' force limit `limit_n` (N)."""
 
     def excess(opening: float) -> float:
         return float(taxel_image(0.0, 0.0, 0.0, opening, y0_m=offset_m).sum()) - limit_n
 
-    return max(opening_m, float(brentq(excess, 0.0, 0.03, xtol=1e-9)))
+    return float(brentq(excess, 0.0, 0.03, xtol=1e-7))
 
 
 def test_finds_d_where_both_pads_pass_the_threshold(rng: np.random.Generator) -> None:
@@ -97,7 +98,8 @@ def test_a_cable_off_the_tcp_is_centred_on_not_pushed(offset_m: float) -> None:
 
     def sense(opening: float, shifted: float) -> F64Array:
         offset = offset_m - shifted
-        return taxel_image(0.0, 0.0, 0.0, stalled(opening, offset, 3.0), y0_m=offset)
+        fingers = max(opening, stall_opening_m(round(offset, 9), 3.0))
+        return taxel_image(0.0, 0.0, 0.0, fingers, y0_m=offset)
 
     step, _, shifted = run_closing(sense, params, start_m=0.014)
     assert step.outcome is ClosingOutcome.DONE, step.reason
