@@ -84,6 +84,7 @@ class TopicSpec:
     publisher: str
     delivery: Delivery
     about: str
+    rate_hz: float = 0.0  # nominal rate of a periodic stream; 0: published when something happens
 
     def key(self, cell: str) -> str:
         """The concrete key for a cell."""
@@ -119,6 +120,7 @@ def cell_root(cell: str) -> str:
 
 
 def _heartbeat(service: str) -> TopicSpec:
+    rate_hz = _HEARTBEAT_HZ.get(service, 1.0)
     return TopicSpec(
         f"{service}.heartbeat",
         service,
@@ -126,8 +128,13 @@ def _heartbeat(service: str) -> TopicSpec:
         Health,
         service,
         Delivery.LATEST,
-        "health, once a second from the event loop",
+        f"health, {rate_hz:g} Hz from the event loop",
+        rate_hz,
     )
+
+
+# The supervisor's heartbeat is the robot gateway's deadman input (its heartbeat_period_s).
+_HEARTBEAT_HZ = {ROUTING_SUPERVISOR: 50.0}
 
 
 TOPICS: tuple[TopicSpec, ...] = (
@@ -139,6 +146,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         TACTILE_GATEWAY,
         Delivery.LATEST,
         "raw taxel counts of both pads",
+        rate_hz=100.0,
     ),
     TopicSpec(
         "tactile.frame",
@@ -148,6 +156,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         TACTILE_GATEWAY,
         Delivery.LATEST,
         "calibrated taxel loads, 100 Hz",
+        rate_hz=100.0,
     ),
     TopicSpec(
         "robot.state",
@@ -157,6 +166,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         ROBOT_GATEWAY,
         Delivery.LATEST,
         "measured TCP pose, motion status, gripper opening, 250 Hz",
+        rate_hz=250.0,
     ),
     TopicSpec(
         "robot.outcome",
@@ -284,6 +294,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         ROBOT_GATEWAY,
         Delivery.EVERY,
         "sim driver → simulated robot: follow, halt, gripper, keepalive",
+        rate_hz=50.0,
     ),
     TopicSpec(
         "sim.robot",
@@ -293,6 +304,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         SIM_CELL,
         Delivery.LATEST,
         "simulated robot state, 250 Hz",
+        rate_hz=250.0,
     ),
     TopicSpec(
         "sim.pads",
@@ -302,6 +314,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         SIM_CELL,
         Delivery.LATEST,
         "simulated pad forces per taxel, 100 Hz",
+        rate_hz=100.0,
     ),
     TopicSpec(
         "sim.truth",
@@ -311,6 +324,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         SIM_CELL,
         Delivery.LATEST,
         "ground truth: hose centreline, captured clips",
+        rate_hz=10.0,
     ),
     TopicSpec(
         "sim.event",

@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import ClassVar, Literal
 
 from pydantic import Field
 from pydantic_settings import SettingsConfigDict
 
+from shared import keys
 from shared.settings import ServiceSettings
+
+WRITER_BEHIND_S = 5.0  # how long the writer may fall behind the bus before samples drop
+
+
+def queue_messages_for(behind_s: float) -> int:
+    """Samples the cell sends in `behind_s`: behind_s × Σ rate_hz of the topic table, + 1."""
+    return math.ceil(behind_s * sum(t.rate_hz for t in keys.TOPICS)) + 1
 
 
 class Settings(ServiceSettings):
@@ -29,4 +38,10 @@ class Settings(ServiceSettings):
     scene_file: Path | None = Field(None, description="a scene file to attach to the recording")
     lag_warning_ms: int = Field(
         1000, gt=0, description="warn when a sample arrives this much after its sender's stamp"
+    )
+    queue_max_messages: int = Field(
+        queue_messages_for(WRITER_BEHIND_S),
+        ge=1,
+        description="samples waiting for the writer at most (default: 5 s of the cell's "
+        "periodic streams at their nominal rates); beyond it, state streams drop first",
     )
