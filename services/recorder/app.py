@@ -6,6 +6,11 @@ settings file and the configuring environment as metadata/attachments, and the s
 if one is set; every SceneAnnouncement on the scene topic becomes an attachment too. It
 closes the open chunk every `flush_period_s` (≤ 1 s), so a SIGKILL loses at most about
 that much; on SIGTERM the file is finished (summary, indexes, footer).
+
+Samples wait for the writer in a bounded queue (`handover.py`, `queue_max_messages`); what
+it drops is counted per key, in the heartbeat (`dropped`) and, when the file is finished,
+in the metadata record `recording.dropped` (key → count, every key seen). A SIGKILL loses
+that record with the footer: a recovered file has no drop counts ("unknown").
 """
 
 from __future__ import annotations
@@ -18,7 +23,13 @@ from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 
-from services.recorder.drivers.mcap_file import McapSink, env_metadata, settings_metadata
+from services.recorder.drivers.mcap_file import (
+    DROPPED_METADATA,
+    McapSink,
+    env_metadata,
+    settings_metadata,
+)
+from services.recorder.handover import HandOver, Sample
 from services.recorder.naming import recording_name
 from services.recorder.settings import Settings
 from shared import keys
@@ -33,6 +44,7 @@ from shared.settings import SETTINGS_FILE_ENV
 log = logging.getLogger("cableroute.recorder")
 
 _MAX_ATTEMPTS = 100
+WRITE_BATCH = 256  # samples written per turn of the event loop (the bus gets it in between)
 
 
 def open_recording(settings: Settings, started: datetime) -> tuple[McapSink, Path]:
@@ -103,11 +115,21 @@ def describe_run(sink: McapSink, settings: Settings, started: datetime, now_ns: 
         sink.add_attachment(name, _media_type(settings.scene_file), data, now_ns)
 
 
-class Recorder:
-    """Writes every sample it is handed; keeps scenes and the last health of each service."""
+def state_streams(cell: str) -> Callable[[str], bool]:
+    """Whether a key is a state stream: not a command/event topic of the table (`EVERY`)."""
+    every = frozenset(t.key(cell) for t in keys.TOPICS if t.delivery is keys.Delivery.EVERY)
+    return lambda key: key not in every
 
-    def __init__(self, sink: McapSink, cell: str, time_ns: Callable[[], int]) -> None:
+
+class Recorder:
+    """Queues every sample it is handed, writes them; keeps scenes and each service's health."""
+
+    def __init__(
+        self, sink: McapSink, cell: str, time_ns: Callable[[], int], handover: HandOver
+    ) -> None:
         self.sink = sink
+        self.handover = handover
+        self.pending = asyncio.Event()  # set when samples are queued
         self._time_ns = time_ns
         self._scene_key = keys.topic("routing.scene").key(cell)
         self._heartbeats = {t.key(cell) for t in keys.TOPICS if t.message is Health}
@@ -115,22 +137,47 @@ class Recorder:
         self.bad_payloads = 0
         self.failure: OSError | None = None
         self._bad_log = RateLimitedLog(log)
+        self._drop_log = RateLimitedLog(log, period_s=10.0)
 
     def on_sample(
         self, key: str, payload: bytes, encoding: str, source_stamp_ns: int | None
     ) -> None:
-        """One sample from the bus (on the event loop)."""
-        now_ns = self._time_ns()
+        """One sample from the bus (on the event loop): into the queue."""
         if self.failure is not None:
             return
+        sample = Sample(key, payload, encoding, self._time_ns(), source_stamp_ns)
+        dropped = self.handover.put(sample)
+        if dropped is not None:
+            self._drop_log.warning(
+                dropped.key,
+                f"recorder queue full ({self.handover.max_messages} samples): sample dropped",
+                dropped=self.handover.dropped[dropped.key],
+            )
+        self.pending.set()
+
+    def write_queued(self, n: int) -> int:
+        """Write up to `n` queued samples, oldest first; how many were taken."""
+        batch = self.handover.take(n)
+        for sample in batch:
+            self.write(sample)
+        return len(batch)
+
+    def write(self, sample: Sample) -> None:
+        """Write one sample; a scene becomes an attachment, a heartbeat the last health."""
+        if self.failure is not None:
+            return
+        key, payload, encoding = sample.key, sample.payload, sample.encoding
         try:
-            if self.sink.write(key, payload, encoding, now_ns, source_stamp_ns) is None:
-                return
+            channel = self.sink.write(
+                key, payload, encoding, sample.received_ns, sample.source_stamp_ns
+            )
         except OSError as exc:  # disk full, file gone: the flush loop ends the service
             self.failure = exc
             return
+        if channel is None:
+            return
         if key == self._scene_key:
-            self._attach_scene(key, payload, encoding, now_ns)
+            self._attach_scene(key, payload, encoding, sample.received_ns)
         elif key in self._heartbeats:
             self._keep_health(key, payload, encoding)
 
@@ -157,8 +204,16 @@ class Recorder:
         self.bad_payloads += 1
         self._bad_log.warning(exc.key, f"recorded, but cannot read it: {exc}", field=exc.field)
 
+    def dropped_metadata(self) -> dict[str, str]:
+        """The drop counts by key, every key seen (0 for those that lost nothing)."""
+        dropped = self.handover.dropped
+        return {key: str(dropped.get(key, 0)) for key in sorted(self.handover.seen)}
+
     def finish(self) -> None:
-        """The last metadata (counters, each service's last health), then the footer."""
+        """Write what is queued, the last metadata (drops, health, counters), the footer."""
+        while self.write_queued(WRITE_BATCH):
+            pass
+        self.sink.add_metadata(DROPPED_METADATA, self.dropped_metadata())
         for service, health in sorted(self.last_health.items()):
             self.sink.add_metadata(
                 f"health.{service}",
@@ -171,7 +226,7 @@ class Recorder:
                     "detail": health.detail,
                 },
             )
-        counters = {**self.sink.counters.as_dict(), "bad_payloads": self.bad_payloads}
+        counters = {**self.counters(), "queue_max": self.handover.max_messages}
         self.sink.add_metadata(
             "recording.end",
             {
@@ -181,6 +236,24 @@ class Recorder:
         )
         self.sink.close()
 
+    def counters(self) -> dict[str, int]:
+        """The sink's counters, bad payloads, drops and the queue's high-water mark."""
+        return {
+            **self.sink.counters.as_dict(),
+            "bad_payloads": self.bad_payloads,
+            "dropped": self.handover.dropped_total,
+            "queued_max": self.handover.high_water,
+        }
+
+
+async def write_loop(recorder: Recorder) -> None:
+    """Write queued samples in batches of WRITE_BATCH, yielding the loop between them."""
+    while True:
+        await recorder.pending.wait()
+        if recorder.write_queued(WRITE_BATCH) < WRITE_BATCH:
+            recorder.pending.clear()  # the queue is empty
+        await asyncio.sleep(0)  # let the bus hand over what arrived meanwhile
+
 
 async def run(ctx: ServiceContext) -> None:
     """Record until cancelled; the file is finished on the way out."""
@@ -189,29 +262,17 @@ async def run(ctx: ServiceContext) -> None:
         raise ConfigError(f"recorder needs its own settings, got {type(settings).__name__}")
     started = datetime.fromtimestamp(ctx.clock.time_ns() / 1e9, UTC)
     sink, path = open_recording(settings, started)
-    recorder = Recorder(sink, settings.cell, ctx.clock.time_ns)
+    handover = HandOver(settings.queue_max_messages, is_state=state_streams(settings.cell))
+    recorder = Recorder(sink, settings.cell, ctx.clock.time_ns, handover)
     try:
         describe_run(sink, settings, started, ctx.clock.time_ns())
         ctx.bus.subscribe_raw(keys.everything(settings.cell), recorder.on_sample)
-        ctx.counters.update(sink.counters.as_dict())
+        ctx.counters.update(recorder.counters())
         ctx.ready()
         log.info("recording", extra={"path": str(path), "cell": settings.cell})
-        lag_log = RateLimitedLog(log, period_s=10.0)
-        deadline = ctx.clock.monotonic()
-        while True:
-            deadline += settings.flush_period_s
-            await ctx.clock.sleep_until(deadline)
-            if recorder.failure is not None:
-                raise recorder.failure
-            sink.flush()
-            if settings.fsync:
-                await asyncio.to_thread(sink.sync)
-            ctx.counters.update(sink.counters.as_dict(), bad_payloads=recorder.bad_payloads)
-            lag_ms = sink.counters.reset_lag()  # per flush period: how far behind it runs
-            if lag_ms > settings.lag_warning_ms:
-                lag_log.warning(
-                    str(path), f"recording {lag_ms} ms behind the senders", lag_ms=lag_ms
-                )
+        async with asyncio.TaskGroup() as tg:
+            tg.create_task(write_loop(recorder))
+            await _flush_loop(ctx, settings, recorder, path)
     finally:
         try:
             recorder.finish()
@@ -219,6 +280,26 @@ async def run(ctx: ServiceContext) -> None:
             log.error("cannot finish the recording", extra={"path": str(path), "error": str(exc)})
             raise
         log.info("recording finished", extra={"path": str(path), **sink.counters.as_dict()})
+
+
+async def _flush_loop(
+    ctx: ServiceContext, settings: Settings, recorder: Recorder, path: Path
+) -> None:
+    sink = recorder.sink
+    lag_log = RateLimitedLog(log, period_s=10.0)
+    deadline = ctx.clock.monotonic()
+    while True:
+        deadline += settings.flush_period_s
+        await ctx.clock.sleep_until(deadline)
+        if recorder.failure is not None:
+            raise recorder.failure
+        sink.flush()
+        if settings.fsync:
+            await asyncio.to_thread(sink.sync)
+        ctx.counters.update(recorder.counters())
+        lag_ms = sink.counters.reset_lag()  # per flush period: how far behind it runs
+        if lag_ms > settings.lag_warning_ms:
+            lag_log.warning(str(path), f"recording {lag_ms} ms behind the senders", lag_ms=lag_ms)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -33,6 +33,7 @@ from shared.messages import Message
 PROFILE = "cableroute"
 LIBRARY = "cableroute-recorder"
 ENCODING_METADATA = "zenoh_encoding"
+DROPPED_METADATA = "recording.dropped"  # key → samples the recorder's queue dropped
 COMPRESSION = {
     "zstd": CompressionType.ZSTD,
     "lz4": CompressionType.LZ4,
