@@ -15,7 +15,7 @@ from services.commands import model_error, recording_video
 from services.commands.cell import cell_name
 from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_DONE, fail
 from services.commands.outputs import output_file
-from services.recorder.drivers.mcap_file import ENCODING_METADATA
+from services.recorder.drivers.mcap_file import DROPPED_METADATA, ENCODING_METADATA
 from services.recorder.drivers.mcap_read import RecordingError, read_summary, require_mcap
 from services.recorder.drivers.mcap_recover import intact_records, recover
 from services.recorder.stats import ChannelStats, channel_stats
@@ -43,6 +43,7 @@ class RecordingInfo:
     channels: list[tuple[_ChannelInfo, ChannelStats]]
     metadata: list[Metadata]
     attachments: list[Attachment]
+    dropped: dict[str, int] | None  # key → samples the recorder's queue dropped; None: unknown
 
     @property
     def messages(self) -> int:
@@ -60,6 +61,21 @@ class RecordingInfo:
 def _walk(path: Path, problems: list[str]) -> Iterator[object]:
     with path.open("rb") as f:
         yield from intact_records(f, problems)
+
+
+def dropped_counts(path: Path, metadata: list[Metadata]) -> dict[str, int] | None:
+    """The `recording.dropped` record as key → count; None if the file has none."""
+    record = next((m for m in metadata if m.name == DROPPED_METADATA), None)
+    if record is None:
+        return None
+    counts: dict[str, int] = {}
+    for key, value in record.metadata.items():
+        if not value.isdecimal():
+            raise RecordingError(
+                f"{path}: metadata {DROPPED_METADATA}: {key}: not a count: {value!r}"
+            )
+        counts[key] = int(value)
+    return counts
 
 
 def recording_info(path: Path, gap_factor: float = 5.0) -> RecordingInfo:
@@ -102,6 +118,7 @@ def recording_info(path: Path, gap_factor: float = 5.0) -> RecordingInfo:
         channels=stats,
         metadata=metadata,
         attachments=attachments,
+        dropped=dropped_counts(path, metadata),
     )
 
 
@@ -118,9 +135,10 @@ def format_info(info: RecordingInfo) -> str:
         f"file      {info.path}  ({info.size_bytes / 1e3:.1f} kB, {state})",
         f"span      {span if info.messages else '(no messages)'}",
         f"messages  {info.messages} on {len(info.channels)} channels",
+        f"dropped   {_dropped_line(info.dropped)}",
         "",
         f"{'key':52s} {'schema':18s} {'count':>7s} {'rate_hz':>8s} {'first_s':>8s} "
-        f"{'last_s':>8s} {'gaps':>5s} {'max_gap_s':>9s}",
+        f"{'last_s':>8s} {'gaps':>5s} {'max_gap_s':>9s} {'dropped':>7s}",
     ]
     gap_lines: list[str] = []
     for ch, st in info.channels:
@@ -129,7 +147,7 @@ def format_info(info: RecordingInfo) -> str:
         lines.append(
             f"{ch.key:52s} {schema:18.18s} {st.count:7d} {st.rate_hz:8.1f} "
             f"{(st.first_ns - first) / 1e9:8.3f} {(st.last_ns - first) / 1e9:8.3f} "
-            f"{len(st.gaps):5d} {max_gap:9.3f}"
+            f"{len(st.gaps):5d} {max_gap:9.3f} {_dropped_of(info.dropped, ch.key):>7s}"
         )
         gap_lines += [
             f"  {ch.key}: {(g.start_ns - first) / 1e9:.3f} s → {(g.end_ns - first) / 1e9:.3f} s "
@@ -138,6 +156,12 @@ def format_info(info: RecordingInfo) -> str:
         ]
         if len(st.gaps) > 5:
             gap_lines.append(f"  {ch.key}: ... {len(st.gaps) - 5} more")
+    recorded = {ch.key for ch, _ in info.channels}
+    lines += [
+        f"{key:52s} {'(none recorded)':18s} {0:7d} {'':8s} {'':8s} {'':8s} {'':5s} {'':9s} {n:7d}"
+        for key, n in sorted((info.dropped or {}).items())
+        if key not in recorded and n
+    ]
     if gap_lines:
         lines += ["", "gaps (intervals over 5× the median period):", *gap_lines]
     lines += ["", "metadata:    " + ", ".join(m.name for m in info.metadata)]
@@ -145,6 +169,18 @@ def format_info(info: RecordingInfo) -> str:
         "attachments: " + ", ".join(f"{a.name} ({len(a.data)} B)" for a in info.attachments)
     )
     return "\n".join(lines)
+
+
+def _dropped_line(dropped: dict[str, int] | None) -> str:
+    if dropped is None:
+        return f"unknown (no {DROPPED_METADATA} record: recorded before it was kept, or cut off)"
+    total = sum(dropped.values())
+    keys = sum(1 for n in dropped.values() if n)
+    return f"{total} by the recorder's queue" + (f" on {keys} keys" if total else "")
+
+
+def _dropped_of(dropped: dict[str, int] | None, key: str) -> str:
+    return "unknown" if dropped is None else str(dropped.get(key, 0))
 
 
 def _info(args: argparse.Namespace) -> int:
