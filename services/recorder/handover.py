@@ -4,7 +4,8 @@ It holds at most `max_messages` samples in arrival order. When a sample arrives 
 queue, the oldest queued sample of a state stream (a `LATEST` topic, or a key outside the
 topic table) is dropped to make room; when only commands and events are queued, the
 arriving sample is dropped instead, so what is recorded of a command/event stream is
-always a gap-free prefix. Every drop is counted per key (a channel's topic).
+always a gap-free prefix. Every drop is counted per key (a channel's topic). The bound
+and the policy: `docs/recorder-queue.md`.
 """
 
 from __future__ import annotations
