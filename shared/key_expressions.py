@@ -57,6 +57,7 @@ class TopicSpec:
     publisher: str
     delivery: Delivery
     about: str
+    rate_hz: float = 0.0  # nominal rate of a periodic stream; 0: published when something happens
 
     def key(self, cell: str) -> str:
         """The concrete key for a cell."""

@@ -100,6 +100,7 @@ __all__ = [
 
 
 def _heartbeat(service: str) -> TopicSpec:
+    rate_hz = _HEARTBEAT_HZ.get(service, 1.0)
     return TopicSpec(
         f"{service}.heartbeat",
         service,
@@ -107,8 +108,13 @@ def _heartbeat(service: str) -> TopicSpec:
         Health,
         service,
         Delivery.LATEST,
-        "health, once a second from the event loop",
+        f"health, {rate_hz:g} Hz from the event loop",
+        rate_hz,
     )
+
+
+# The supervisor's heartbeat is the robot gateway's deadman input (its heartbeat_period_s).
+_HEARTBEAT_HZ = {ROUTING_SUPERVISOR: 50.0}
 
 
 TOPICS: tuple[TopicSpec, ...] = (
@@ -120,6 +126,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         TACTILE_GATEWAY,
         Delivery.LATEST,
         "raw taxel counts of both pads",
+        rate_hz=100.0,
     ),
     TopicSpec(
         "tactile.frame",
@@ -129,6 +136,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         TACTILE_GATEWAY,
         Delivery.LATEST,
         "calibrated taxel loads, 100 Hz",
+        rate_hz=100.0,
     ),
     TopicSpec(
         "robot.state",
@@ -138,6 +146,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         ROBOT_GATEWAY,
         Delivery.LATEST,
         "measured TCP pose, motion status, gripper opening, 250 Hz",
+        rate_hz=250.0,
     ),
     TopicSpec(
         "robot.outcome",
@@ -265,6 +274,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         ROBOT_GATEWAY,
         Delivery.EVERY,
         "sim driver → simulated robot: follow, halt, gripper, keepalive",
+        rate_hz=50.0,
     ),
     TopicSpec(
         "sim.robot",
@@ -274,6 +284,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         SIM_CELL,
         Delivery.LATEST,
         "simulated robot state, 250 Hz",
+        rate_hz=250.0,
     ),
     TopicSpec(
         "sim.pads",
@@ -283,6 +294,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         SIM_CELL,
         Delivery.LATEST,
         "simulated pad forces per taxel, 100 Hz",
+        rate_hz=100.0,
     ),
     TopicSpec(
         "sim.truth",
@@ -292,6 +304,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         SIM_CELL,
         Delivery.LATEST,
         "ground truth: hose centreline, captured clips",
+        rate_hz=10.0,
     ),
     TopicSpec(
         "sim.event",

@@ -98,11 +98,13 @@ def test_a_lost_link_is_a_fault(rng: np.random.Generator) -> None:
 
 
 @pytest.mark.parametrize("model", CHANGED, ids=lambda m: m.__name__)
-def test_changed_messages_are_at_version_2_and_refuse_version_1(
+def test_changed_messages_are_past_version_1_and_refuse_version_1(
     model: type[Message], rng: np.random.Generator
 ) -> None:
     message = next(m for m in example_messages(rng) if isinstance(m, model))
-    assert encoding_for(model).endswith(f"{model.__name__}@2")
-    old = encoding_for(model).replace("@2", "@1")
+    version = model.SCHEMA_VERSION
+    assert version >= 2
+    assert encoding_for(model).endswith(f"{model.__name__}@{version}")
+    old = encoding_for(model).replace(f"@{version}", "@1")
     with pytest.raises(DecodeError, match="@1"):
         decode("cableroute/test/x/y", encode(message), model, old)
