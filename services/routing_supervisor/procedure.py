@@ -40,6 +40,7 @@ from services.routing_supervisor.route import (
 )
 from services.routing_supervisor.settings import Settings
 from services.routing_supervisor.skill import ClipSkill
+from services.routing_supervisor.summary import route_summary
 from services.routing_supervisor.touch import (
     LocalShape,
     TouchParams,
@@ -203,21 +204,7 @@ class Procedure:
             self.link.halt(reason)
             self.machine.aborted(reason)
         self.machine.publish_status("routed" if abort is None else "aborted", reason)
-        summary = RouteSummary(
-            route_id=start.route_id,
-            outcome="routed" if abort is None else "aborted",
-            cause=None if abort is None else abort.reason,
-            reason=reason,
-            clips_inserted=tuple(i + 1 for i in sorted(r.clipped) if 0 < i < len(scene.clips) - 1),
-            collisions=r.collisions,
-            max_bending_strain=r.max_strain,
-            steps=r.step,
-            compute_s=r.compute_s,
-            motion_s=self.link.motion_s,
-            executed_path_m=self.link.executed_path_m(),
-            planned_paths_m=tuple(r.planned),
-            phases=self.link.executed_phases(),
-        )
+        summary = route_summary(r, abort, self.link)
         self.ctx.bus.publish(self._summary_key, summary)
         return summary
 
