@@ -204,7 +204,10 @@ class Procedure:
             self.link.halt(reason)
             self.machine.aborted(reason)
         self.machine.publish_status("routed" if abort is None else "aborted", reason)
-        summary = route_summary(r, abort, self.link)
+        link = self.link
+        summary = route_summary(
+            r, abort, link.motion_s, link.executed_path_m(), link.executed_phases()
+        )
         self.ctx.bus.publish(self._summary_key, summary)
         return summary
 

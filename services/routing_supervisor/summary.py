@@ -1,15 +1,22 @@
-"""The summary of one ended route, read off its bookkeeping and the robot link's trace."""
+"""The summary of one ended route, read off its bookkeeping and the robot's trace."""
 
 from __future__ import annotations
 
-from services.routing_supervisor.robot_link import RobotLink
 from services.routing_supervisor.route import Abort, Route
-from shared.messages import RouteSummary
+from shared.arrays import F64Array
+from shared.messages import PhaseStart, RouteSummary
 
 
-def route_summary(r: Route, abort: Abort | None, link: RobotLink) -> RouteSummary:
+def route_summary(
+    r: Route,
+    abort: Abort | None,
+    motion_s: float,
+    executed_path_m: F64Array,
+    phases: tuple[PhaseStart, ...],
+) -> RouteSummary:
     """`RouteSummary` of route `r`: routed when `abort` is None, else aborted with its cause;
-    the inner clips inserted (1-based), the counts and times, the executed path by phase."""
+    the inner clips inserted (1-based), the counts, the time computing and `motion_s`
+    moving (s), the executed TCP path (n, 3) m and its `phases`."""
     n = len(r.scene.clips)
     return RouteSummary(
         route_id=r.route_id,
@@ -21,8 +28,8 @@ def route_summary(r: Route, abort: Abort | None, link: RobotLink) -> RouteSummar
         max_bending_strain=r.max_strain,
         steps=r.step,
         compute_s=r.compute_s,
-        motion_s=link.motion_s,
-        executed_path_m=link.executed_path_m(),
+        motion_s=motion_s,
+        executed_path_m=executed_path_m,
         planned_paths_m=tuple(r.planned),
-        phases=link.executed_phases(),
+        phases=phases,
     )
