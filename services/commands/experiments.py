@@ -143,13 +143,13 @@ def _markdown(rows: list[dict[str, Any]]) -> str:
 async def _run_all(
     runs: list[Run], scenes: dict[str, Scene], out: Path, timeout_s: float
 ) -> list[Result]:
+    from tqdm import tqdm
+
     results: list[Result] = []
+    bar = tqdm(total=len(runs), unit="route", file=sys.stderr, dynamic_ncols=True)
+    succeeded = 0
     for k, run in enumerate(runs):
-        print(
-            f"[{k + 1:2d}/{len(runs)}] configuration {run.config}: {run.label} ...",
-            file=sys.stderr,
-            flush=True,
-        )
+        bar.set_description_str(f"configuration {run.config}: {run.label}")
         scene = _scene(scenes[run.config], run.field)
         truth: SimTruth | None
         try:
@@ -161,16 +161,20 @@ async def _run_all(
                 env={"RECORDER_OUTPUT_DIR": str(out / "recordings")},
             )
         except (BusError, LaunchError, TimeoutError) as exc:
-            print(f"        failed to run: {exc}", file=sys.stderr)
+            bar.write(f"[{k + 1}/{len(runs)}] {run.config} {run.label}: failed to run: {exc}")
             results.append((run, None, None))
+            bar.update(1)
             continue
         held = held_clips(scene, truth)
-        print(
-            f"        {summary.outcome} {summary.reason} (holding: {held})",
-            file=sys.stderr,
-            flush=True,
+        succeeded += summary.outcome == "routed"
+        bar.write(
+            f"[{k + 1}/{len(runs)}] {run.config} {run.label}: {summary.outcome} "
+            f"{summary.reason} (holding: {held})"
         )
+        bar.set_postfix_str(f"routed {succeeded}/{k + 1}")
+        bar.update(1)
         results.append((run, summary, held))
+    bar.close()
     return results
 
 
