@@ -85,9 +85,8 @@ class ZenohBus:
         return self._session
 
     def _post(self, fn: Callable[..., None], *args: Any) -> None:
-        # Called on Zenoh threads: hand over to the loop, never block here.
+        # On Zenoh threads: hand over to the loop, never block (RuntimeError: loop closed).
         if not self._closed:
-            # RuntimeError: the loop closed while a sample was in flight.
             with contextlib.suppress(RuntimeError):
                 self._loop.call_soon_threadsafe(fn, *args)
 
@@ -134,23 +133,7 @@ class ZenohBus:
         self, key: str, model: type[Message], *, reliable: bool = True, timeout_s: float = 5.0
     ) -> None:
         """Wait until some subscriber matches `key` (a put sent before that may be lost)."""
-        pub = self._publisher(key, model, reliable)
-        matched = asyncio.Event()
-
-        def on_status(status: zenoh.MatchingStatus) -> None:
-            if status.matching:
-                self._post(matched.set)
-
-        listener = pub.declare_matching_listener(on_status)
-        try:
-            # eclipse-zenoh 1.10 returns a MatchingStatus here (its stub says bool).
-            status: object = pub.matching_status
-            if not bool(getattr(status, "matching", status)):
-                await asyncio.wait_for(matched.wait(), timeout_s)
-        except TimeoutError:
-            raise BusError(f"{key}: no subscriber within {timeout_s} s") from None
-        finally:
-            listener.undeclare()  # type: ignore[no-untyped-call]
+        await _matched(self._publisher(key, model, reliable), self._post, key, timeout_s)
 
     def put_raw(self, key: str, payload: bytes, encoding: str) -> None:
         """Put bytes as they are (replay, fault injection), blocking under congestion."""
@@ -288,15 +271,7 @@ class ZenohBus:
                 got = await done
         except TimeoutError:
             raise BusError(f"{key}: no reply within {timeout_s} s") from None
-        answers = [r for r in got if isinstance(r, _Raw)]
-        if not answers:
-            detail = "; ".join(r for r in got if isinstance(r, str)) or "no queryable answered"
-            raise BusError(f"{key}: {detail}")
-        raw = answers[0]
-        if raw.encoding == encoding_for(ErrorReply):
-            err = decode(key, raw.payload, ErrorReply, raw.encoding)
-            raise RequestError(err.code, err.detail)
-        return decode(key, raw.payload, reply_model, raw.encoding)
+        return _first_reply(key, got, reply_model)
 
     def declare_alive(self, key: str) -> None:
         """Declare a liveliness token on `key` for as long as the bus is open."""
@@ -306,15 +281,8 @@ class ZenohBus:
         """Track which liveliness tokens under `key_expr` are alive (with history)."""
         presence = Presence()
 
-        def apply(key: str, put: bool) -> None:
-            if put:
-                presence.alive.add(key)
-            else:
-                presence.alive.discard(key)
-            presence.changed.set()
-
         def cb(sample: zenoh.Sample) -> None:
-            self._post(apply, str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT)
+            self._post(presence.apply, str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT)
 
         zsub = self._session.liveliness().declare_subscriber(key_expr, cb, history=True)
         self._closables.append(zsub.undeclare)
@@ -332,3 +300,39 @@ class ZenohBus:
         for pub in self._publishers.values():
             pub.undeclare()  # type: ignore[no-untyped-call]
         self._session.close()  # type: ignore[no-untyped-call]
+
+
+async def _matched(
+    pub: zenoh.Publisher, post: Callable[..., None], key: str, timeout_s: float
+) -> None:
+    """Return once `pub` matches a subscriber; BusError after `timeout_s`."""
+    matched = asyncio.Event()
+
+    def on_status(status: zenoh.MatchingStatus) -> None:
+        if status.matching:
+            post(matched.set)
+
+    listener = pub.declare_matching_listener(on_status)
+    try:
+        # eclipse-zenoh 1.10 returns a MatchingStatus here (its stub says bool).
+        status: object = pub.matching_status
+        if not bool(getattr(status, "matching", status)):
+            await asyncio.wait_for(matched.wait(), timeout_s)
+    except TimeoutError:
+        raise BusError(f"{key}: no subscriber within {timeout_s} s") from None
+    finally:
+        listener.undeclare()  # type: ignore[no-untyped-call]
+
+
+def _first_reply(key: str, got: list[_Raw | str], reply_model: type[R]) -> R:
+    """The first answer of a query decoded as `reply_model`; an `ErrorReply` raises
+    RequestError, errors only (or nothing) BusError."""
+    answers = [r for r in got if isinstance(r, _Raw)]
+    if not answers:
+        detail = "; ".join(r for r in got if isinstance(r, str)) or "no queryable answered"
+        raise BusError(f"{key}: {detail}")
+    raw = answers[0]
+    if raw.encoding == encoding_for(ErrorReply):
+        err = decode(key, raw.payload, ErrorReply, raw.encoding)
+        raise RequestError(err.code, err.detail)
+    return decode(key, raw.payload, reply_model, raw.encoding)

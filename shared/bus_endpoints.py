@@ -274,6 +274,14 @@ class Presence:
     alive: set[str] = field(default_factory=set)
     changed: asyncio.Event = field(default_factory=asyncio.Event)
 
+    def apply(self, key: str, put: bool) -> None:
+        """A token on `key` appeared (`put`) or went away."""
+        if put:
+            self.alive.add(key)
+        else:
+            self.alive.discard(key)
+        self.changed.set()
+
     async def wait_for(self, keys: set[str]) -> None:
         """Wait until every key in `keys` is alive."""
         while not keys <= self.alive:

@@ -255,17 +255,9 @@ class InMemoryBus:
 
     def _tell_watchers(self, key: str) -> None:
         alive = key in self._net.tokens
-
-        def apply(presence: Presence) -> None:
-            if alive:
-                presence.alive.add(key)
-            else:
-                presence.alive.discard(key)
-            presence.changed.set()
-
         for key_expr, presence in self._net.watchers:
             if _matches(key_expr, key):
-                self._later(apply, presence)
+                self._later(presence.apply, key, alive)
 
     def close(self) -> None:
         """Undeclare everything this session declared (idempotent)."""
