@@ -57,7 +57,7 @@ from services.commands.route import route_once
 from shared import keys
 from shared.bus import ZenohBus
 from shared.bus_endpoints import Subscription
-from shared.launcher import Launcher
+from shared.deployment.launcher import Launcher
 from shared.messages import (
     CableShape,
     CommandStatus,

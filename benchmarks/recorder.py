@@ -33,7 +33,7 @@ from mcap.reader import make_reader
 from services.recorder.drivers.mcap_recover import recover
 from shared import keys
 from shared.codec import encode, encoding_for
-from shared.launcher import free_port
+from shared.deployment.launcher import free_port
 from shared.messages import Health, Message, RobotState, TactileFrame, TactileRaw
 from shared.testing import example_messages
 from shared.zenoh_config import client_config, router_config

@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from services.sim_cell.world import SimWorld
+from shared.deployment.launcher import Launcher, running_cell
 from shared.gripper import GripperGeometry
-from shared.launcher import Launcher, running_cell
 from shared.scene import Scene, parse_scene
 
 SLIDE_M = 0.2

@@ -25,8 +25,8 @@ from services.commands import (
     up,
 )
 from services.commands.exit_codes import EPILOG, EXIT_OUTPUT_CLOSED, code_for, fail
+from shared.deployment.launcher import LaunchError
 from shared.errors import CableRouteError
-from shared.launcher import LaunchError
 
 
 def _version() -> str:

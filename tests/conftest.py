@@ -9,7 +9,7 @@ import pytest
 import zenoh
 
 from shared.bus import ZenohBus
-from shared.launcher import free_port
+from shared.deployment.launcher import free_port
 from shared.zenoh_config import client_config, router_config
 
 

@@ -4,7 +4,7 @@
 # (../cells/sim-devices.yaml; its calibration file is relative to the working directory:
 # run from the repository's root). Set CABLEROUTE_RWS_PASSWORD (any value) in the
 # environment: the drivers and the fake controller read the same variable. sim_devices is
-# a test and demo device, not a service of a real cell. Schema: shared/service_table.py.
+# a test and demo device, not a service of a real cell. Schema: shared/deployment/service_table.py.
 name: sim-devices
 cell: cell1
 cell_file: ../cells/sim-devices.yaml

@@ -1,7 +1,7 @@
 # The simulated cell: a Zenoh router on 127.0.0.1 and every service, started in the order
 # written and stopped in reverse (`cableroute up`; `cableroute deploy units` renders the
 # same graph as systemd units). Paths are relative to this file. The schema, with every
-# field and its default: shared/service_table.py. A service may also have `module` (default
+# field and its default: shared/deployment/service_table.py. A service may also have `module` (default
 # services.<name>), `restart: {limit, window_s}`, `watchdog_s`, `environment` (variables
 # only it gets) and `settings` (its section of the settings file).
 name: sim

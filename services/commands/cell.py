@@ -22,11 +22,11 @@ from services.commands.exit_codes import (
 from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
+from shared.deployment.service_table import DEFAULT_PORT
+from shared.deployment.zenoh_credentials import PASSWORD_ENV, USER_ENV
 from shared.errors import BusError, RequestError
 from shared.messages import Empty, Health, StopCommand
-from shared.service_table import DEFAULT_PORT
 from shared.zenoh_config import client_config
-from shared.zenoh_credentials import PASSWORD_ENV, USER_ENV
 
 
 def _cell_args(parser: argparse.ArgumentParser) -> None:

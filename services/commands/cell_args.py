@@ -20,11 +20,11 @@ import zenoh
 from services.commands.packaged import DEFAULT_GRAPH, default_graph
 from shared import keys
 from shared.bus import ZenohBus
+from shared.deployment.run_state import RunState, find_cell, read_state
+from shared.deployment.service_table import Graph, load_graph
+from shared.deployment.zenoh_credentials import PASSWORD_ENV, USER_ENV
 from shared.errors import BusError, ConfigError
-from shared.run_state import RunState, find_cell, read_state
-from shared.service_table import Graph, load_graph
 from shared.zenoh_config import client_config
-from shared.zenoh_credentials import PASSWORD_ENV, USER_ENV
 
 DEFAULT_CELL = "cell1"
 

@@ -1,12 +1,13 @@
 """`cableroute deploy units|zenoh|credentials|certs` and `cableroute router`.
 
 - `deploy units --prefix DIR [-f GRAPH]`: the systemd units of a graph file
-  (shared/systemd_units.py; with the graph's settings, its settings.yaml beside them);
-- `deploy zenoh --out DIR`: the router's JSON5 with its access control (shared/zenoh_acl.py);
+  (shared/deployment/systemd_units.py; with the graph's settings, its settings.yaml beside them);
+- `deploy zenoh --out DIR`: the router's JSON5 with its access control
+  (shared/deployment/zenoh_acl.py);
 - `deploy credentials --out DIR`: fresh passwords, the router's dictionary and one env
-  file per user (shared/zenoh_credentials.py);
+  file per user (shared/deployment/zenoh_credentials.py);
 - `deploy certs --out DIR`: a cell CA, the router's and every user's TLS certificate
-  (shared/tls_certs.py, with the cryptography package);
+  (shared/deployment/tls_certs.py, with the cryptography package);
 - `router --config FILE`: run the cell's Zenoh router (services/router).
 """
 
@@ -19,10 +20,9 @@ from pathlib import Path, PurePosixPath
 from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_DONE, fail, run_service_main
 from services.commands.outputs import output_folder
 from services.commands.packaged import DEFAULT_GRAPH, graph_file
-from shared.errors import ConfigError
-from shared.graph_env import settings_yaml
-from shared.service_table import Graph, load_graph
-from shared.systemd_units import (
+from shared.deployment.graph_env import settings_yaml
+from shared.deployment.service_table import Graph, load_graph
+from shared.deployment.systemd_units import (
     DEFAULT_CONFIG_DIR,
     DEFAULT_VENV,
     TLS_KEY_CREDENTIAL,
@@ -30,9 +30,15 @@ from shared.systemd_units import (
     credential_path,
     render_units,
 )
-from shared.tls_certs import make_cell_certs
-from shared.zenoh_acl import RouterTls, render_client_tls_json5, render_router_json5, users
-from shared.zenoh_credentials import new_passwords, write_credentials
+from shared.deployment.tls_certs import make_cell_certs
+from shared.deployment.zenoh_acl import (
+    RouterTls,
+    render_client_tls_json5,
+    render_router_json5,
+    users,
+)
+from shared.deployment.zenoh_credentials import new_passwords, write_credentials
+from shared.errors import ConfigError
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
 DEFAULT_TLS_LISTEN = "tls/127.0.0.1:7447"

@@ -11,9 +11,9 @@ import signal
 import sys
 from collections.abc import Callable
 
+from shared.deployment.launcher import LaunchError
+from shared.deployment.run_state import CellNotUpError
 from shared.errors import BusError, DriverError, RequestError
-from shared.launcher import LaunchError
-from shared.run_state import CellNotUpError
 from shared.runtime import EXIT_CONFIG, EXIT_OK
 
 EXIT_DONE = 0  # routed, or done

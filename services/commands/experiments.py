@@ -30,8 +30,8 @@ from services.commands.packaged import scenarios_dir
 from services.commands.route import route_once
 from services.commands.route_report import held_clips
 from shared.abort_reasons import AbortReason
+from shared.deployment.launcher import LaunchError
 from shared.errors import BusError
-from shared.launcher import LaunchError
 from shared.messages import RouteSummary, SimTruth
 from shared.scene import Scene, load_scene, parse_scene
 

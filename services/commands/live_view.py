@@ -10,7 +10,7 @@ import argparse
 import socket
 
 from shared import keys
-from shared.service_table import Graph
+from shared.deployment.service_table import Graph
 
 VIEW_HOST = "127.0.0.1"
 LAYOUT = "deploy/foxglove/cableroute-layout.json"

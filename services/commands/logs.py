@@ -20,7 +20,7 @@ from pathlib import Path
 from services.commands.cell_args import cell_name, state_dir_arg
 from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_DONE, fail
 from services.commands.log_format import Entry, entries, merge, parse, readable
-from shared.run_state import LAUNCHER_LOG, find_cell, is_up, read_state
+from shared.deployment.run_state import LAUNCHER_LOG, find_cell, is_up, read_state
 
 FOLLOW_POLL_S = 0.25  # how often -f looks for new lines, as `tail -f` does
 LAUNCHER = "launcher"

@@ -11,8 +11,8 @@ from __future__ import annotations
 from importlib.resources import files
 from pathlib import Path
 
+from shared.deployment.service_table import Graph, load_graph
 from shared.errors import ConfigError
-from shared.service_table import Graph, load_graph
 
 DEFAULT_GRAPH = "sim.yaml"  # the simulated cell
 HARDWARE_SIM_GRAPH = "sim-devices.yaml"  # the hardware drivers on the simulated cell

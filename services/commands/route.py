@@ -41,13 +41,13 @@ from services.commands.route_await import route_on
 from services.commands.route_report import StatusLine, report
 from shared.bus import ZenohBus
 from shared.cell_config import load_cell
+from shared.deployment.graph_env import graph_environment
+from shared.deployment.launcher import Launcher, LaunchError, free_port
+from shared.deployment.service_table import Graph
 from shared.errors import BusError, ConfigError
-from shared.graph_env import graph_environment
-from shared.launcher import Launcher, LaunchError, free_port
 from shared.logs import setup_logging
 from shared.messages import RouteSummary, RoutingStatus, SimTruth
 from shared.scene import Scene, load_scene, parse_scene
-from shared.service_table import Graph
 from shared.zenoh_config import client_config
 
 OVERRIDES: dict[str, tuple[str, str, type]] = {

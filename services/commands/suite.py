@@ -36,8 +36,8 @@ from shared import keys
 from shared.bus import ZenohBus
 from shared.bus_endpoints import Subscription
 from shared.cell_config import CellConfig, load_cell
+from shared.deployment.launcher import Launcher, LaunchError
 from shared.errors import BusError, ConfigError, SceneError
-from shared.launcher import Launcher, LaunchError
 from shared.messages import CollisionEvent, RouteSummary, SimTruth
 from shared.scene import Scene, load_scene
 

@@ -4,7 +4,7 @@
 foreground until Ctrl-C, or with `-d` detached: it then starts the launcher as a process of
 its own session and returns once every service said READY=1 (or with the launcher's
 one-line reason and exit code when the cell did not come up). Either way the launcher
-keeps the cell's run-state folder (shared/run_state.py): state.json, the services' logs,
+keeps the cell's run-state folder (shared/deployment/run_state.py): state.json, the services' logs,
 the scene they got. `down` sends the launcher SIGTERM and waits for it to exit (it stops
 the services in reverse order); `ps` shows the services from the run-state.
 """
@@ -28,11 +28,9 @@ from services.commands.cell_args import cell_name, graph_of, state_dir_arg
 from services.commands.exit_codes import EXIT_CANNOT_RUN, EXIT_DONE, fail, from_service, one_line
 from services.commands.live_view import add_view_option, view_url, with_view
 from shared.cell_config import load_cell
-from shared.errors import CableRouteError, ConfigError
-from shared.graph_env import graph_environment
-from shared.launcher import Launcher, LaunchError, launch
-from shared.logs import setup_logging
-from shared.run_state import (
+from shared.deployment.graph_env import graph_environment
+from shared.deployment.launcher import Launcher, LaunchError, launch
+from shared.deployment.run_state import (
     LAUNCHER_LOG,
     LOG_DIR,
     SCENE_FILE,
@@ -45,9 +43,11 @@ from shared.run_state import (
     snapshot,
     write_state,
 )
+from shared.deployment.service_table import DEFAULT_PORT, Graph
+from shared.deployment.zenoh_acl import local_secure_cell
+from shared.errors import CableRouteError, ConfigError
+from shared.logs import setup_logging
 from shared.scene import Scene, load_scene
-from shared.service_table import DEFAULT_PORT, Graph
-from shared.zenoh_acl import local_secure_cell
 
 ROUTER_CLOSE_S = 10.0  # beyond the services' stop timeouts: the router's close, the state
 KILLED_GONE_S = 5.0  # after SIGKILL, for the kernel to end the launcher

@@ -36,10 +36,10 @@ from services.recorder.settings import Settings
 from shared import keys
 from shared.bus_endpoints import RateLimitedLog
 from shared.codec import decode
+from shared.deployment.service_table import load_graph
 from shared.errors import ConfigError, DecodeError
 from shared.messages import Health, SceneAnnouncement
 from shared.runtime import ServiceContext, service_main
-from shared.service_table import load_graph
 from shared.settings import SETTINGS_FILE_ENV
 
 log = logging.getLogger("cableroute.recorder")

@@ -28,12 +28,12 @@ from typing import NoReturn
 
 import zenoh
 
+from shared.deployment.systemd_units import ROUTER_KEY_CREDENTIAL
+from shared.deployment.zenoh_credentials import DICTIONARY_FILE
 from shared.errors import ConfigError
 from shared.logs import setup_logging
 from shared.runtime import EXIT_CONFIG, EXIT_FAILURE, EXIT_OK
 from shared.sdnotify import notify, watchdog_period_s
-from shared.systemd_units import ROUTER_KEY_CREDENTIAL
-from shared.zenoh_credentials import DICTIONARY_FILE
 
 log = logging.getLogger("cableroute.router")
 

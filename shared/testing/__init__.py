@@ -1,6 +1,6 @@
 """Test doubles and example data shared by the test suites (never used in production).
 
-Free ports for test servers: `shared.launcher.free_port`.
+Free ports for test servers: `shared.deployment.launcher.free_port`.
 """
 
 from __future__ import annotations

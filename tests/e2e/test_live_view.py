@@ -13,8 +13,8 @@ from services.commands.live_view import view_url, with_view
 from services.commands.packaged import default_graph
 from services.commands.route import route_once
 from shared.bus import ZenohBus
+from shared.deployment.launcher import Launcher, free_port
 from shared.gripper import GripperGeometry
-from shared.launcher import Launcher, free_port
 from shared.scene import load_scene
 from shared.testing_foxglove import FoxgloveClient, Received
 

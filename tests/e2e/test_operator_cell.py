@@ -17,8 +17,8 @@ from mcap.reader import make_reader
 from services.commands.exit_codes import EXIT_CANNOT_RUN, EXIT_DONE
 from services.commands.packaged import graph_file
 from shared import keys
-from shared.launcher import free_port
-from shared.run_state import is_up, read_state
+from shared.deployment.launcher import free_port
+from shared.deployment.run_state import is_up, read_state
 from shared.strict_yaml import load_yaml
 
 pytestmark = [

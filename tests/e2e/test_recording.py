@@ -16,7 +16,7 @@ from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
 from shared.codec import decode
-from shared.launcher import free_port
+from shared.deployment.launcher import free_port
 from shared.messages import Health
 from shared.zenoh_config import client_config
 

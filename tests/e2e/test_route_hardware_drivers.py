@@ -36,7 +36,7 @@ from services.tactile_gateway.drivers.fake_pads import FakePads
 from shared import keys
 from shared.bus import ZenohBus
 from shared.bus_endpoints import Subscription
-from shared.launcher import Launcher, free_port
+from shared.deployment.launcher import Launcher, free_port
 from shared.messages import (
     Message,
     RobotState,

@@ -39,7 +39,7 @@ from shared import keys
 from shared.bus import ZenohBus
 from shared.bus_endpoints import Presence, Subscription
 from shared.codec import decode
-from shared.launcher import Launcher
+from shared.deployment.launcher import Launcher
 from shared.messages import (
     CommandStatus,
     Empty,

@@ -21,7 +21,7 @@ from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
 from shared.bus import ZenohBus
 from shared.bus_endpoints import Subscription
-from shared.launcher import Launcher
+from shared.deployment.launcher import Launcher
 from shared.messages import Health, RoutingStatus, SimFaults, StreamFaults
 from shared.scene import load_scene
 

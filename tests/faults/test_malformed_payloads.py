@@ -27,8 +27,8 @@ from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
 from shared.bus import ZenohBus
 from shared.codec import encoding_for
+from shared.deployment.launcher import Launcher, running_cell
 from shared.errors import RequestError
-from shared.launcher import Launcher, running_cell
 from shared.messages import CableShape, Empty, ErrorCode, Health, PlanResult
 from shared.scene import load_scene
 from shared.zenoh_config import client_config

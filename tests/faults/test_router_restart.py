@@ -26,13 +26,13 @@ from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
 from shared.bus_endpoints import Subscription
+from shared.deployment.launcher import free_port, running_cell
+from shared.deployment.router_process import RouterProcess
+from shared.deployment.zenoh_acl import render_router_json5, users
+from shared.deployment.zenoh_credentials import new_passwords, user_env, write_credentials
 from shared.errors import BusError, RequestError
-from shared.launcher import free_port, running_cell
 from shared.messages import Empty, Health, Message, RobotState, SimRobotState, TactileFrame
-from shared.router_process import RouterProcess
-from shared.zenoh_acl import render_router_json5, users
 from shared.zenoh_config import client_config
-from shared.zenoh_credentials import new_passwords, user_env, write_credentials
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 

@@ -44,7 +44,8 @@ from services.routing_supervisor.machine import WORLD_REASONS
 from shared import keys
 from shared.bus import ZenohBus
 from shared.bus_endpoints import Subscription
-from shared.launcher import running_cell
+from shared.deployment.launcher import running_cell
+from shared.deployment.router_process import RouterProcess
 from shared.messages import (
     CommandStatus,
     Health,
@@ -58,7 +59,6 @@ from shared.messages import (
     SimRobotState,
     SimTruth,
 )
-from shared.router_process import RouterProcess
 from shared.scene import Scene, load_scene
 from shared.zenoh_config import client_config
 

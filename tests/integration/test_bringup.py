@@ -12,7 +12,7 @@ import pytest
 from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
-from shared.launcher import free_port
+from shared.deployment.launcher import free_port
 from shared.messages import Empty, Health
 from shared.zenoh_config import client_config
 

@@ -14,7 +14,7 @@ import pytest
 from services.commands.exit_codes import EXIT_BAD_INPUT, EXIT_CANNOT_RUN
 from services.recorder.drivers.mcap_file import McapSink
 from shared import keys
-from shared.launcher import free_port
+from shared.deployment.launcher import free_port
 
 pytestmark = [
     pytest.mark.integration,

@@ -10,9 +10,9 @@ import pytest
 
 from shared import keys
 from shared.bus import ZenohBus
-from shared.launcher import free_port
+from shared.deployment.launcher import free_port
+from shared.deployment.router_process import RouterProcess
 from shared.messages import StopCommand
-from shared.router_process import RouterProcess
 from shared.zenoh_config import client_config
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]

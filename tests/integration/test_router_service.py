@@ -13,11 +13,11 @@ from pathlib import Path
 import pytest
 
 from shared.bus import ZenohBus
+from shared.deployment.launcher import free_port
+from shared.deployment.zenoh_acl import render_router_json5, users
+from shared.deployment.zenoh_credentials import new_passwords, write_credentials
 from shared.errors import BusError
-from shared.launcher import free_port
-from shared.zenoh_acl import render_router_json5, users
 from shared.zenoh_config import client_config
-from shared.zenoh_credentials import new_passwords, write_credentials
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
 

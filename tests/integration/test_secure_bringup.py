@@ -18,11 +18,11 @@ import pytest
 from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
+from shared.deployment.launcher import free_port
+from shared.deployment.zenoh_credentials import PASSWORD_ENV, USER_ENV
 from shared.errors import BusError
-from shared.launcher import free_port
 from shared.messages import Empty, Health
 from shared.zenoh_config import client_config
-from shared.zenoh_credentials import PASSWORD_ENV, USER_ENV
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 

@@ -22,8 +22,10 @@ import zenoh
 from shared import keys
 from shared.bus import ZenohBus
 from shared.codec import encode, encoding_for
+from shared.deployment.launcher import free_port
+from shared.deployment.zenoh_acl import secure_router_config, users
+from shared.deployment.zenoh_credentials import new_passwords, write_credentials
 from shared.errors import BusError
-from shared.launcher import free_port
 from shared.messages import (
     CableShape,
     Empty,
@@ -33,9 +35,7 @@ from shared.messages import (
     ShapeRequest,
 )
 from shared.testing import example_messages
-from shared.zenoh_acl import secure_router_config, users
 from shared.zenoh_config import client_config
-from shared.zenoh_credentials import new_passwords, write_credentials
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
 

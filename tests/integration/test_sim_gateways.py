@@ -19,7 +19,7 @@ import pytest
 from services.commands.packaged import default_graph
 from shared import keys
 from shared.bus import ZenohBus
-from shared.launcher import Launcher, running_cell
+from shared.deployment.launcher import Launcher, running_cell
 from shared.messages import (
     CommandStatus,
     Health,

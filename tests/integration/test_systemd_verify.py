@@ -17,7 +17,7 @@ from pathlib import Path, PurePosixPath
 import pytest
 
 from services.commands.packaged import default_graph
-from shared.systemd_units import InstallLayout, render_units
+from shared.deployment.systemd_units import InstallLayout, render_units
 
 pytestmark = [pytest.mark.integration, pytest.mark.timeout(60)]
 

@@ -25,20 +25,20 @@ from services.commands import deploy
 from shared import keys
 from shared.bus import ZenohBus
 from shared.codec import encode, encoding_for
-from shared.errors import BusError
-from shared.launcher import free_port
-from shared.messages import Health, MotionRequest
-from shared.testing import example_messages
-from shared.tls_certs import CellCerts, make_cell_certs
-from shared.zenoh_acl import (
+from shared.deployment.launcher import free_port
+from shared.deployment.tls_certs import CellCerts, make_cell_certs
+from shared.deployment.zenoh_acl import (
     RouterTls,
     SubjectKind,
     render_client_tls_json5,
     secure_router_config,
     users,
 )
+from shared.deployment.zenoh_credentials import new_passwords, write_credentials
+from shared.errors import BusError
+from shared.messages import Health, MotionRequest
+from shared.testing import example_messages
 from shared.zenoh_config import client_config
-from shared.zenoh_credentials import new_passwords, write_credentials
 
 pytestmark = [
     pytest.mark.integration,

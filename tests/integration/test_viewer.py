@@ -14,7 +14,7 @@ import pytest
 from services.viewer import views as v
 from shared import keys
 from shared.bus import ZenohBus
-from shared.launcher import free_port
+from shared.deployment.launcher import free_port
 from shared.messages import SceneAnnouncement, SimTruth
 from shared.testing import two_clip_scene
 from shared.testing_foxglove import FoxgloveClient, Received

@@ -1,4 +1,5 @@
-"""Graph files (shared/service_table.py): the shipped ones, and a bad field named in one line."""
+"""Graph files (shared/deployment/service_table.py): the shipped ones, a bad field in one
+line."""
 
 from __future__ import annotations
 
@@ -9,9 +10,9 @@ import pytest
 
 from services.commands.packaged import HARDWARE_SIM_GRAPH, default_graph, graph_file
 from shared.cell_config import load_cell
+from shared.deployment.graph_env import graph_environment
+from shared.deployment.service_table import Graph, load_graph, parse_graph
 from shared.errors import ConfigError
-from shared.graph_env import graph_environment
-from shared.service_table import Graph, load_graph, parse_graph
 
 SOURCE = Path("/srv/graphs/g.yaml")
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from services.commands.packaged import default_graph
-from shared.launcher import Launcher
+from shared.deployment.launcher import Launcher
 from shared.zenoh_config import router_config
 
 SPECS = (default_graph().service("shape_estimator"),)

@@ -9,8 +9,7 @@ import pytest
 
 from services.commands.route_report import StatusLine
 from services.commands.up import ps_lines, span
-from shared.messages import RoutingStatus
-from shared.run_state import (
+from shared.deployment.run_state import (
     STATE_FILE,
     CellLock,
     CellNotUpError,
@@ -22,6 +21,7 @@ from shared.run_state import (
     runtime_root,
     write_state,
 )
+from shared.messages import RoutingStatus
 
 
 def state_of(folder: Path, cell: str = "c1") -> RunState:

@@ -16,8 +16,8 @@ from cryptography.hazmat.primitives import serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
+from shared.deployment.tls_certs import CellCerts, make_cell_certs
 from shared.errors import ConfigError
-from shared.tls_certs import CellCerts, make_cell_certs
 
 USERS = ["routing_supervisor", "operator"]
 

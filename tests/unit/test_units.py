@@ -10,8 +10,14 @@ import pytest
 from services.commands import deploy
 from services.commands.exit_codes import EXIT_BAD_INPUT
 from services.commands.packaged import default_graph
-from shared.service_table import Graph, ServiceSpec, parse_graph
-from shared.systemd_units import HARDENING, TARGET, InstallLayout, render_units, unit_name
+from shared.deployment.service_table import Graph, ServiceSpec, parse_graph
+from shared.deployment.systemd_units import (
+    HARDENING,
+    TARGET,
+    InstallLayout,
+    render_units,
+    unit_name,
+)
 
 GRAPH = default_graph()
 ROUTER = GRAPH.router.as_service()

@@ -13,8 +13,7 @@ import zenoh
 from services.commands import deploy
 from services.commands.packaged import default_graph
 from shared import keys
-from shared.errors import ConfigError
-from shared.zenoh_acl import (
+from shared.deployment.zenoh_acl import (
     EXTRA_PUBLISHERS,
     RouterTls,
     access_control,
@@ -23,13 +22,14 @@ from shared.zenoh_acl import (
     router_settings,
     users,
 )
-from shared.zenoh_credentials import (
+from shared.deployment.zenoh_credentials import (
     PASSWORD_ENV,
     USER_ENV,
     new_passwords,
     read_dictionary,
     write_credentials,
 )
+from shared.errors import ConfigError
 
 REPO = Path(__file__).resolve().parents[2]
 COMMITTED = REPO / "deploy" / "zenoh" / "router.json5"

@@ -14,8 +14,8 @@ from services.commands.experiments import CONFIGURATIONS, load_scenes
 from services.commands.outputs import output_file, output_folder, picture_file
 from services.commands.packaged import scenarios_dir, scene_file
 from services.recorder.drivers.mcap_read import RecordingError
+from shared.deployment.launcher import LaunchError
 from shared.errors import BusError, ConfigError, DriverError, RequestError, SceneError
-from shared.launcher import LaunchError
 from shared.messages import ErrorCode
 from shared.runtime import EXIT_CONFIG, EXIT_FAILURE, EXIT_OK
 

@@ -21,9 +21,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import PurePosixPath
 
-from shared.graph_env import settings_yaml
+from shared.deployment.graph_env import settings_yaml
+from shared.deployment.service_table import ROUTER_NAME, Graph, ServiceSpec
 from shared.keys import check_name
-from shared.service_table import ROUTER_NAME, Graph, ServiceSpec
 
 TARGET = "cableroute.target"
 EX_CONFIG = 78

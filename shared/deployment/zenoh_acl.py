@@ -23,7 +23,7 @@ from typing import Any, Literal
 import zenoh
 
 from shared import keys
-from shared.zenoh_credentials import new_passwords, user_env, write_credentials
+from shared.deployment.zenoh_credentials import new_passwords, user_env, write_credentials
 
 # Topics some user other than the table's publisher may also put on.
 EXTRA_PUBLISHERS: Mapping[str, tuple[str, ...]] = {

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import yaml
 
+from shared.deployment.service_table import Graph
 from shared.errors import ConfigError
-from shared.service_table import Graph
 from shared.settings import SETTINGS_FILE_ENV
 
 GRAPH_FILE_ENV = "CABLEROUTE_GRAPH_FILE"

@@ -33,9 +33,9 @@ from typing import IO
 
 import zenoh
 
-from shared.notify_listener import NotifyAddresses, NotifyListener
+from shared.deployment.notify_listener import NotifyAddresses, NotifyListener
+from shared.deployment.service_table import ServiceSpec
 from shared.runtime import EXIT_CONFIG, EXIT_FAILURE
-from shared.service_table import ServiceSpec
 from shared.zenoh_config import router_config
 
 log = logging.getLogger("cableroute.launcher")

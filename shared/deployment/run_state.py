@@ -20,9 +20,9 @@ from typing import IO
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
+from shared.deployment.launcher import Launcher
 from shared.errors import CableRouteError
 from shared.keys import check_name
-from shared.launcher import Launcher
 
 STATE_FILE = "state.json"
 LOCK_FILE = "lock"
