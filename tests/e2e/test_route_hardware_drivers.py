@@ -194,7 +194,7 @@ async def test_the_default_scenario_routes_through_the_hardware_drivers(tmp_path
     # The hardware drivers carried the route: the robot state has EGM's joint angles (the
     # sim driver has none), every move of the simulated robot came from the EGM bridge (one
     # target a cycle, no motion id; the sim driver sends whole paths with the gateway's
-    # motion ids) at about the controller's 250 Hz, and the raw counts at rest are the
+    # motion ids) at a rate only a per-cycle stream has, and the raw counts at rest are the
     # cell file's offsets (the sim driver's factory calibration is near 400 counts).
     assert watch.robot is not None
     assert watch.robot.last is not None
@@ -206,7 +206,10 @@ async def test_the_default_scenario_routes_through_the_hardware_drivers(tmp_path
     assert watch.last_follow_s is not None
     streamed_s = watch.last_follow_s - watch.first_follow_s
     assert streamed_s > 5.0
-    assert watch.follows / streamed_s > 150.0, f"{watch.follows} targets in {streamed_s:.1f} s"
+    # One target per 4 ms EGM cycle, where the sim driver sends one path per motion (a few
+    # dozen a route): a tenth of 250 Hz tells the two apart even on a machine ten times
+    # slower than real time (3 876 in 26.2 s, 148 Hz, was seen at load ~5 on 2 cores).
+    assert watch.follows / streamed_s > 25.0, f"{watch.follows} targets in {streamed_s:.1f} s"
     assert watch.first_raw is not None
     counts = watch.first_raw.counts.astype(np.float64)
     assert float(np.max(np.abs(counts - calibration.offset_counts))) < 15.0
