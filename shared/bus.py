@@ -1,19 +1,17 @@
 """The bus: the one bridge between Zenoh's callback threads and asyncio.
 
-Zenoh runs subscriber and queryable callbacks on its own threads; a slow callback stalls
-every subscription of the session. So callbacks here only copy the bytes out and hand
-them to the event loop with `call_soon_threadsafe`; decoding, validation and all work
-happen on the loop. Bad payloads are counted, logged at a limited rate and dropped.
+Zenoh callbacks (on its own threads) only copy the bytes out and hand them to the event
+loop (`call_soon_threadsafe`); decoding and validation happen there, and bad payloads are
+counted, logged at a limited rate and dropped.
 
 - `publish(key, msg)`: stamps `seq` and `stamp_ns`, encodes, puts (commands and events
   block under congestion; state streams drop).
-- `subscribe(key, model, delivery)`: `LATEST` keeps only the newest sample, `EVERY` a
-  bounded FIFO (overflow is counted, never silent).
+- `subscribe(key, model, latest_only=...)`: the newest sample only, or a bounded FIFO
+  (overflow counted, never silent).
 - `request(key, req, reply_model)` / `serve(key, request_model, handler)`: request/reply
   over a queryable; an `ErrorReply` becomes a `RequestError`.
-- `declare_alive(key)` / `watch_alive(key_expr)`: liveliness tokens for presence.
-- `mailbox(key, depth)`: the newest `depth` samples, undecoded, taken when the taker wants
-  them (views that must never slow the cell: nothing wakes the loop, nothing queues).
+- `declare_alive(key)` / `watch_alive(key_expr)`: liveliness tokens for presence;
+  `mailbox(key, depth)`: the newest samples, undecoded, taken when the taker wants them.
 """
 
 from __future__ import annotations

@@ -1,22 +1,12 @@
 """`cableroute route SCENARIO.yaml`: bring up the simulated cell, route, summarise.
 
-Starts the whole graph locally (the shipped deploy/graphs/sim.yaml: router, sim_cell,
-gateways, estimator, planner, supervisor, recorder) on a free port, sends a RouteStart,
-shows a live status line while it runs, waits for the RouteSummary, prints it, saves a
-picture of the executed TCP path over the scene (from above and from the side, like the
-bottom row of the paper's Figure 9) and exits 0 only when routed and the simulated cell's
-truth agrees that every intermediate clip holds the hose (the supervisor
-checks by touch that the cable is still beside a clip it has filled, which a clip that
-missed the cable does not fail). Exit status: 0 routed and holding, 1 not routed, 2 bad
-input (a scene, cell file or output path; a service refusing its settings), 3 the route could
-not run (the cell did not come up, no summary within --timeout-s). `--video OUT.mp4` renders
-the route from its recording once the cell is down (`recording_video`), never during it; a
-video that cannot be made gives its error's code when the route itself succeeded.
-
-Before anything starts, the scene is placed in the cell (a board-frame scene by its own
-board pose, else by the cell file's `board`) and refused, exit code 2 and one line naming
-the clip, when its route would take the TCP out of the cell's workspace box
-(`workspace_check`).
+Places the scene in the cell (its board pose, else the cell file's `board`) and refuses,
+exit 2, a route leaving the workspace box (`workspace_check`); starts the shipped graph
+(deploy/graphs/sim.yaml) on a free port, sends a RouteStart, shows a status line, prints
+the RouteSummary and draws the executed TCP path (`--plot`). Exit status: 0 routed and
+every inner clip holding in the simulated truth, 1 not, 2 bad input, 3 could not run (the
+cell did not come up, no summary within --timeout-s). `--video OUT.mp4` renders the route
+from its recording once the cell is down.
 """
 
 from __future__ import annotations
