@@ -36,10 +36,11 @@ from shared.bus_endpoints import (
     Server,
     Subscription,
     _Raw,
+    decode_reply,
 )
-from shared.codec import decode, encode, encoding_for
-from shared.errors import BusError, RequestError
-from shared.messages import ErrorReply, Message
+from shared.codec import encode, encoding_for
+from shared.errors import BusError
+from shared.messages import Message
 from shared.zenoh_config import zenoh_reason
 
 M = TypeVar("M", bound=Message)
@@ -329,8 +330,4 @@ def _first_reply(key: str, got: list[_Raw | str], reply_model: type[R]) -> R:
     if not answers:
         detail = "; ".join(r for r in got if isinstance(r, str)) or "no queryable answered"
         raise BusError(f"{key}: {detail}")
-    raw = answers[0]
-    if raw.encoding == encoding_for(ErrorReply):
-        err = decode(key, raw.payload, ErrorReply, raw.encoding)
-        raise RequestError(err.code, err.detail)
-    return decode(key, raw.payload, reply_model, raw.encoding)
+    return decode_reply(key, answers[0], reply_model)

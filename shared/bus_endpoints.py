@@ -267,6 +267,14 @@ class Server(Generic[M]):
             self._undeclare = None
 
 
+def decode_reply(key: str, raw: _Raw, reply_model: type[M]) -> M:
+    """A query's answer as `reply_model`; an `ErrorReply` raises RequestError."""
+    if raw.encoding == encoding_for(ErrorReply):
+        err = decode(key, raw.payload, ErrorReply, raw.encoding)
+        raise RequestError(err.code, err.detail)
+    return decode(key, raw.payload, reply_model, raw.encoding)
+
+
 @dataclass
 class Presence:
     """Which liveliness tokens under a key expression are alive right now."""

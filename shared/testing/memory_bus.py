@@ -29,11 +29,12 @@ from shared.bus_endpoints import (
     Server,
     Subscription,
     _Raw,
+    decode_reply,
 )
 from shared.clock import Clock, SystemClock
-from shared.codec import decode, encode, encoding_for
-from shared.errors import BusError, RequestError
-from shared.messages import ErrorReply, Message
+from shared.codec import encode, encoding_for
+from shared.errors import BusError
+from shared.messages import Message
 from shared.testing.fake_clock import settled
 
 M = TypeVar("M", bound=Message)
@@ -233,11 +234,7 @@ class InMemoryBus:
         self._later(server._push, self._raw(payload, encoding), reply)
         if not await self._within(answered, timeout_s):
             raise BusError(f"{key}: Timeout")  # Zenoh's error reply on a query timeout
-        raw = answered.result()
-        if raw.encoding == encoding_for(ErrorReply):
-            err = decode(key, raw.payload, ErrorReply, raw.encoding)
-            raise RequestError(err.code, err.detail)
-        return decode(key, raw.payload, reply_model, raw.encoding)
+        return decode_reply(key, answered.result(), reply_model)
 
     def declare_alive(self, key: str) -> None:
         """Declare a liveliness token on `key` until `close()`."""
