@@ -3,7 +3,8 @@
 
 approach: to the cable just past clip 1 and closing on it; sliding: sensing, aligning,
 planning and sliding along the cable (the potential field's steps and the final slide);
-clipping: grasping before a clip, the scripted clipping skill and reopening after it.
+clipping: grasping before a clip, the scripted clipping skill and reopening after it;
+recovery: backing off a missed clip and moving to the cable to close on it again.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ class RoutePhase(enum.StrEnum):
     APPROACH = "approach"
     SLIDING = "sliding"
     CLIPPING = "clipping"
+    RECOVERY = "recovery"
 
 
 def phase_starts(phases: Sequence[RoutePhase]) -> tuple[tuple[RoutePhase, int], ...]:

@@ -85,6 +85,7 @@ async def route_once(
     on_up: Callable[[Launcher, ZenohBus], Awaitable[None]] | None = None,
     log_dir: Path | None = None,
     ready_timeout_s: float = 30.0,
+    recovery: bool = True,
 ) -> tuple[RouteSummary, SimTruth | None]:
     """Bring the graph up on a free port, route `scene`, bring it down.
 
@@ -93,7 +94,8 @@ async def route_once(
     (e.g. RECORDER_OUTPUT_DIR); `on_status` sees every RoutingStatus while the route runs
     (fault-injection tests); `on_up` runs once the cell is up, before the route starts
     (e.g. to start fault injection); `log_dir` takes every service's output (None: this
-    process's stderr); `ready_timeout_s` is how long a service may take to come up.
+    process's stderr); `ready_timeout_s` is how long a service may take to come up;
+    `recovery` False: the route aborts where it would recover.
     """
     graph = graph if graph is not None else default_graph()
     with tempfile.TemporaryDirectory(prefix="cableroute-") as tmp:
@@ -130,6 +132,7 @@ async def route_once(
                     timeout_s=timeout_s,
                     on_status=on_status,
                     before_start=before_start,
+                    recovery=recovery,
                 )
             finally:
                 bus.close()
@@ -195,6 +198,7 @@ def _run(args: argparse.Namespace) -> int:
                 env=env,
                 log_dir=log_dir,
                 on_status=lambda _, status: line.show(status),
+                recovery=not args.no_recovery,
             )
         )
     except (BusError, LaunchError, TimeoutError) as exc:
@@ -217,6 +221,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("route", help="bring up the simulated cell and route a scenario")
     p.add_argument("scenario", help="scene YAML/JSON")
     p.add_argument("--strategy", choices=("field", "local-only"), default="field")
+    p.add_argument(
+        "--no-recovery",
+        action="store_true",
+        help="abort where the route would recover (a local minimum, a missed insertion, a "
+        "lost cable, an over-pull), as the paper does",
+    )
     p.add_argument("--json", help="write the summary as JSON here")
     p.add_argument("--plot", help="picture file (default route-<scene>.png)")
     p.add_argument("--timeout-s", type=float, default=600.0)

@@ -42,10 +42,12 @@ async def route_on(
     timeout_s: float,
     on_status: Callable[[ZenohBus, RoutingStatus], None] | None = None,
     before_start: Callable[[], Awaitable[None]] | None = None,
+    recovery: bool = True,
 ) -> tuple[RouteSummary, SimTruth | None]:
     """Route `scene` on `cell` (its router is `bus`'s): the summary and the last simulated
     truth after it (None on a cell that publishes none). `before_start` runs once the
-    supervisor listens, before the RouteStart is sent."""
+    supervisor listens, before the RouteStart is sent; `recovery` False: abort where the
+    route would recover."""
     summaries = bus.subscribe(
         keys.topic("routing.summary").key(cell), RouteSummary, latest_only=False
     )
@@ -64,6 +66,7 @@ async def route_on(
             route_id=route_id,
             scene=scene,
             strategy="local-only" if strategy == "local-only" else "field",
+            recovery=recovery,
         ),
     )
     summary = await _await_summary(bus, cell, route_id, summaries, statuses, timeout_s, on_status)

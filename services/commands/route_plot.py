@@ -31,6 +31,7 @@ PHASE_STYLE = {
     RoutePhase.APPROACH: ("tab:gray", "executed TCP path: approach to the cable"),
     RoutePhase.SLIDING: ("tab:blue", "executed TCP path: sliding along the cable"),
     RoutePhase.CLIPPING: ("tab:red", "executed TCP path: clipping"),
+    RoutePhase.RECOVERY: ("tab:orange", "executed TCP path: recovering the cable"),
 }
 PLANNED = "planned path of a step (dashed over the executed one)"
 CLIP_COLOUR, OBSTACLE_COLOUR = "0.45", "tab:brown"

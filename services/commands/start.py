@@ -78,6 +78,7 @@ async def _route(
             args.strategy,
             timeout_s=args.timeout_s,
             on_status=lambda _, status: line.show(status),
+            recovery=not args.no_recovery,
         )
     finally:
         bus.close()
@@ -113,6 +114,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("start", help="route a scene on the cell brought up by `up`")
     p.add_argument("scene", nargs="?", help="scene YAML/JSON (default: the cell's own)")
     p.add_argument("--strategy", choices=("field", "local-only"), default="field")
+    p.add_argument("--no-recovery", action="store_true", help="abort where the route would recover")
     p.add_argument("--json", help="write the summary as JSON here")
     p.add_argument("--plot", help="picture file (default route-<scene>.png)")
     p.add_argument("--timeout-s", type=float, default=600.0)

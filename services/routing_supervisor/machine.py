@@ -3,7 +3,8 @@
 Every state and every allowed transition is named here; the supervisor's shell refuses a
 transition that is not in `TRANSITIONS` (a bug, not a runtime condition) and logs every
 transition as a RoutingEvent. A route ends in exactly one final state: ROUTED, or ABORTED
-with an `AbortReason` (`shared.messages.codes`).
+with an `AbortReason` (`shared.abort_reasons`). The recovery states (ESCAPING, REPLANNING,
+BACKING_OFF, REACQUIRING) lead back into the loop; their budgets are in `recovery.py`.
 """
 
 from __future__ import annotations
@@ -30,6 +31,10 @@ class RoutingState(enum.StrEnum):
     GRASPING = "grasping"  # at the grasp point before c_i: close firmly
     CLIPPING = "clipping"  # the scripted skill: approach pose, insertion pose
     REOPENING = "reopening"  # back to D, on to the next clip
+    ESCAPING = "escaping"  # recovery: the planner stuck short of O_T, planning with the vortex
+    REPLANNING = "replanning"  # recovery: the planned step would over-pull a clip, shorter
+    BACKING_OFF = "backing_off"  # recovery: the clip missed the cable, fingers open, up clear
+    REACQUIRING = "reacquiring"  # recovery: over where S_F puts the cable, down to close on it
     HOLDING = "holding"  # inputs stale or a service missing: wait for fresh data
     ROUTED = "routed"
     ABORTED = "aborted"
@@ -50,16 +55,24 @@ TRANSITIONS: dict[RoutingState, frozenset[RoutingState]] = {
     _S.IDLE: frozenset({_S.WAITING}),
     _S.WAITING: frozenset({_S.APPROACHING}),
     _S.APPROACHING: frozenset({_S.CLOSING}),
-    _S.CLOSING: frozenset({_S.SENSING}),
-    _S.SENSING: frozenset({_S.ALIGNING, _S.ESTIMATING, _S.PLANNING, _S.FINAL_SLIDE, _S.GRASPING}),
-    _S.ALIGNING: frozenset({_S.ESTIMATING, _S.PLANNING, _S.FINAL_SLIDE, _S.GRASPING}),
+    _S.CLOSING: frozenset({_S.SENSING, _S.REACQUIRING}),
+    _S.SENSING: frozenset(
+        {_S.ALIGNING, _S.ESTIMATING, _S.PLANNING, _S.FINAL_SLIDE, _S.GRASPING, _S.REACQUIRING}
+    ),
+    _S.ALIGNING: frozenset(
+        {_S.ESTIMATING, _S.PLANNING, _S.FINAL_SLIDE, _S.GRASPING, _S.REACQUIRING}
+    ),
     _S.ESTIMATING: frozenset({_S.PLANNING}),
-    _S.PLANNING: frozenset({_S.MOVING}),
+    _S.PLANNING: frozenset({_S.MOVING, _S.ESCAPING, _S.REPLANNING}),
+    _S.ESCAPING: frozenset({_S.MOVING, _S.REPLANNING}),
+    _S.REPLANNING: frozenset({_S.MOVING, _S.ESCAPING}),
+    _S.BACKING_OFF: frozenset({_S.REACQUIRING}),
+    _S.REACQUIRING: frozenset({_S.CLOSING}),
     _S.MOVING: frozenset({_S.SENSING}),
     _S.FINAL_SLIDE: frozenset({_S.GRASPING}),
     _S.GRASPING: frozenset({_S.CLIPPING}),
     _S.CLIPPING: frozenset({_S.REOPENING}),
-    _S.REOPENING: frozenset({_S.SENSING, _S.ROUTED}),
+    _S.REOPENING: frozenset({_S.SENSING, _S.ROUTED, _S.BACKING_OFF}),
     _S.HOLDING: frozenset(s for s in RoutingState if s not in (_S.IDLE, _S.HOLDING)),
     _S.ROUTED: frozenset({_S.IDLE}),
     _S.ABORTED: frozenset({_S.IDLE}),
@@ -80,6 +93,8 @@ PHASES: dict[RoutingState, RoutePhase] = {
     _S.GRASPING: RoutePhase.CLIPPING,
     _S.CLIPPING: RoutePhase.CLIPPING,
     _S.REOPENING: RoutePhase.CLIPPING,
+    **{s: RoutePhase.SLIDING for s in (_S.ESCAPING, _S.REPLANNING)},
+    **{s: RoutePhase.RECOVERY for s in (_S.BACKING_OFF, _S.REACQUIRING)},
 }
 """The phase of the executed path each moving state belongs to; the others (waiting,
 holding, the final states) keep the phase the route was in."""

@@ -115,9 +115,11 @@ class Requests:
         local: LocalShapeEstimate,
         nodes_m: F64Array | None,
         approach_clip: int,
+        escape: bool = False,
     ) -> Plan:
         """One step of `delta_chi_m` on the potential field from `tcp` towards the clip
-        `approach_clip` (0-based), around S_F's `nodes_m` (None: the local shape only)."""
+        `approach_clip` (0-based), around S_F's `nodes_m` (None: the local shape only);
+        `escape`: with the vortex out of a local minimum."""
         t0 = time.perf_counter()
         req = PlanRequest(
             request_id=request_id,
@@ -129,6 +131,7 @@ class Requests:
             field=scene.planner.field,
             gripper=self.geometry,
             approach_clip=approach_clip,
+            escape=escape,
         )
         try:
             result = await self.ask(keys.query("plan.request").key(self.s.cell), req, PlanResult)

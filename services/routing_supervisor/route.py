@@ -1,7 +1,7 @@
 """The bookkeeping of one route and the pure rules the procedure applies to it (pure).
 
-`Route` is changed only by `procedure.py` (tests/unit/routing_supervisor/test_route_writer.py
-checks it). Lengths in m, angles in rad.
+`Route` is changed only by the `procedure` package
+(tests/unit/routing_supervisor/test_route_writer.py checks it). Lengths in m, angles in rad.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import numpy as np
 
 from services.routing_supervisor.pose import TcpPose
 from services.routing_supervisor.progress import travelled_along_cable_m
+from services.routing_supervisor.recovery import RecoveryLog
 from services.routing_supervisor.retention import pulled_out
 from services.routing_supervisor.touch import LocalShape, TouchParams, TouchStatus
 from shared.abort_reasons import AbortReason
@@ -59,6 +60,8 @@ class Route:
     planned: list[F64Array] = field(default_factory=list)
     expected_clip: int | None = None  # the clip (0-based) the skill is inserting into
     near_solid: bool = False  # the last planned step passed close to a solid
+    recovery: bool = True  # recover instead of aborting where `recovery.py` says how
+    recoveries: RecoveryLog = field(default_factory=RecoveryLog)
 
     @property
     def uses_field(self) -> bool:

@@ -116,3 +116,26 @@ class Settings(ServiceSettings):
     )
     clipping_speed_m_s: float = Field(0.05, gt=0)
     approach_speed_m_s: float = Field(0.1, gt=0)
+
+    # Recovery (docs/recovery.md): budgets per clip approached, and each try's time.
+    insertion_tries: int = Field(
+        3, ge=1, description="insertions tried per clip, the first included (k)"
+    )
+    reacquire_tries: int = Field(
+        3, ge=0, description="re-acquisitions of a cable lost from the fingers per clip"
+    )
+    escape_tries: int = Field(
+        3, ge=0, description="vortex escapes from a local minimum per clip approached"
+    )
+    shorter_step_tries: int = Field(
+        3, ge=0, description="halvings of Δχ tried when a step would over-pull a clip"
+    )
+    recovery_time_s: float = Field(
+        120.0, gt=0, description="one recovery that has not brought the route back by then ends it"
+    )
+    travel_clearance_m: float = Field(
+        0.01,
+        gt=0,
+        description="moving to the cable, the fingers' bottom clears every solid's top by "
+        "this, and a descent keeps every gripper body this far from every solid",
+    )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from services.routing_supervisor.route import Abort, Route
 from shared.arrays import F64Array
-from shared.messages import PhaseStart, RouteSummary
+from shared.messages import PhaseStart, RecoveryTally, RouteSummary
 
 
 def route_summary(
@@ -32,4 +32,8 @@ def route_summary(
         executed_path_m=executed_path_m,
         planned_paths_m=tuple(r.planned),
         phases=phases,
+        recoveries=tuple(
+            RecoveryTally(kind=kind, entered=entered, recovered=r.recoveries.recovered.get(kind, 0))
+            for kind, entered in r.recoveries.entered.items()
+        ),
     )

@@ -9,6 +9,7 @@ import logging
 from services.routing_supervisor.machine import RoutingState, allowed, phase_in
 from services.routing_supervisor.route import Route
 from shared import keys
+from shared.abort_reasons import RecoveryKind
 from shared.messages import RoutingEvent, RoutingStatus
 from shared.route_phases import RoutePhase
 from shared.runtime import ServiceContext
@@ -64,6 +65,18 @@ class Transitions:
         self.state = state
         self.phase = phase_in(state, self.phase)
         self.publish_status()
+
+    def recovery(self, kind: RecoveryKind, why: str) -> None:
+        """A recovery of `kind` begins, for `why`: say so (its states follow)."""
+        r = self.route
+        step = 0 if r is None else r.step
+        self.ctx.bus.publish(
+            self._event_key,
+            RoutingEvent(
+                kind="recovery", from_state=self.state.value, step=step, detail=f"{kind}: {why}"
+            ),
+        )
+        log.warning("recovering", extra={"recovery": kind.value, "why": why, "step": step})
 
     def hold(self, why: str) -> RoutingState:
         """Enter HOLDING; the state to resume once the inputs are back."""

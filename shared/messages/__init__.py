@@ -21,6 +21,7 @@ from shared.messages.robot import (
 )
 from shared.messages.routing import (
     PhaseStart,
+    RecoveryTally,
     RouteStart,
     RouteSummary,
     RoutingEvent,
@@ -62,6 +63,7 @@ __all__ = [
     "Pose",
     "Quaternion",
     "QuaternionPath",
+    "RecoveryTally",
     "RobotState",
     "RouteStart",
     "RouteSummary",

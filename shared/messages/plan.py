@@ -40,6 +40,11 @@ class PlanRequest(Message):
         description="the clip (0-based) the gripper slides towards: it repels only while "
         "O_T lies outside its repulsive region (the grasp point before it lies inside)",
     )
+    escape: bool = Field(
+        False,
+        description="escape a local minimum with the vortex round the solids that trap the "
+        "TCP (docs/field-planner.md)",
+    )
 
 
 class PlanResult(Message):

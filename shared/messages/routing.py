@@ -6,7 +6,7 @@ from typing import ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from shared.abort_reasons import AbortReason
+from shared.abort_reasons import AbortReason, RecoveryKind
 from shared.arrays import Points3
 from shared.messages.base import Message
 from shared.route_phases import RoutePhase
@@ -50,6 +50,11 @@ class RouteStart(Message):
     route_id: str = Field(min_length=1)
     scene: Scene
     strategy: Literal["field", "local-only"] = "field"
+    recovery: bool = Field(
+        True,
+        description="recover from a local minimum, a missed insertion, a lost cable or "
+        "an over-pull instead of aborting (False: abort, as the paper does)",
+    )
 
 
 class PhaseStart(BaseModel):
@@ -61,11 +66,27 @@ class PhaseStart(BaseModel):
     start: int = Field(ge=0, description="index into executed_path_m")
 
 
+class RecoveryTally(BaseModel):
+    """How often a route entered one kind of recovery, and how often it came out of it."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    kind: RecoveryKind
+    entered: int = Field(ge=0)
+    recovered: int = Field(ge=0)
+
+    @model_validator(mode="after")
+    def _no_more_than_entered(self) -> RecoveryTally:
+        if self.recovered > self.entered:
+            raise ValueError(f"recovered {self.recovered} > entered {self.entered}")
+        return self
+
+
 class RouteSummary(Message):
     """How a route ended, published once when it does: `cause` for decisions, `reason`
     (which starts with its value) for people."""
 
-    SCHEMA_VERSION: ClassVar[int] = 3
+    SCHEMA_VERSION: ClassVar[int] = 4
 
     route_id: str
     outcome: Literal["routed", "aborted"]
@@ -81,6 +102,9 @@ class RouteSummary(Message):
     planned_paths_m: tuple[Points3, ...] = ()
     phases: tuple[PhaseStart, ...] = Field(
         (), description="the executed path's phases in order; each lasts to the next's start"
+    )
+    recoveries: tuple[RecoveryTally, ...] = Field(
+        (), description="the recoveries the route entered, one per kind, in entering order"
     )
 
     @model_validator(mode="after")

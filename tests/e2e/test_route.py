@@ -14,7 +14,7 @@ from services.commands.route import route_once
 from services.recorder.drivers.mcap_read import iter_recorded
 from services.routing_supervisor.settings import Settings as SupervisorSettings
 from shared import keys
-from shared.abort_reasons import AbortReason
+from shared.abort_reasons import AbortReason, RecoveryKind
 from shared.bus import ZenohBus
 from shared.messages import (
     Empty,
@@ -146,29 +146,46 @@ def _force_on_entering(seen: list[str | float], i: int) -> float | None:
 
 
 @pytest.mark.timeout(420)
-async def test_opening_the_fingers_mid_route_is_a_lost_cable(tmp_path: Path) -> None:
+@pytest.mark.parametrize("recovery", [True, False], ids=["recovering", "no-recovery"])
+async def test_opening_the_fingers_mid_route_loses_the_cable(
+    tmp_path: Path, recovery: bool
+) -> None:
+    """The fingers opened wide during the first step: the next sensing finds no cable. With
+    recovery the cable is found again where S_F puts it and the route ends routed, with the
+    clip holding and no collision; without, the route ends as a lost cable."""
     scene = load_scene(REPO / "deploy" / "scenarios" / "default.yaml")
     sent: list[int] = []
+    cell = f"e2e-lost-{int(recovery)}"
 
     def open_when_moving(bus: ZenohBus, status: RoutingStatus) -> None:
         if status.state == "moving" and status.step >= 1 and not sent:
             bus.publish(
-                keys.topic("robot.cmd.gripper").key("e2e-lost"),
+                keys.topic("robot.cmd.gripper").key(cell),
                 GripperCommand(command_id=10_000, opening_m=0.04, max_force_n=5.0),
             )
             sent.append(status.step)
 
-    summary, _ = await route_once(
+    summary, truth = await route_once(
         scene,
         "field",
         timeout_s=300,
-        cell="e2e-lost",
+        cell=cell,
         env={"RECORDER_OUTPUT_DIR": str(tmp_path)},
         on_status=open_when_moving,
+        recovery=recovery,
     )
     assert sent
-    assert summary.outcome == "aborted"
-    assert summary.cause is AbortReason.CABLE_LOST, summary.reason
+    tallies = {t.kind: (t.entered, t.recovered) for t in summary.recoveries}
+    if not recovery:
+        assert summary.outcome == "aborted"
+        assert summary.cause is AbortReason.CABLE_LOST, summary.reason
+        assert tallies == {}
+        return
+    assert summary.outcome == "routed", summary.reason
+    assert summary.collisions == 0
+    assert tallies == {RecoveryKind.CABLE_LOST: (1, 1)}
+    assert truth is not None
+    assert truth.captured == (True, True, True)
 
 
 @pytest.mark.timeout(420)

@@ -14,7 +14,18 @@ SHELLS = {"app.py", "__main__.py", "settings.py"}
 # The routing supervisor's shell is split along its seams: these modules do its I/O too.
 SUPERVISOR_SHELL = {
     f"services/routing_supervisor/{name}.py"
-    for name in ("inputs", "procedure", "requests", "robot_link", "skill", "summary", "transitions")
+    for name in (
+        "inputs",
+        "procedure/__init__",
+        "procedure/actions",
+        "procedure/loop",
+        "procedure/recover",
+        "requests",
+        "robot_link",
+        "skill",
+        "summary",
+        "transitions",
+    )
 }
 # The robot gateway's shell: its decisions and its publications.
 GATEWAY_SHELL = {f"services/robot_gateway/{name}.py" for name in ("gateway", "reports")}

@@ -116,13 +116,15 @@ def test_the_side_view_unrolls_a_scene_laid_along_y() -> None:
 
 def test_phases_have_their_colours_and_the_ends_are_marked(tmp_path: Path) -> None:
     scene = _along_y()
-    view = route_figure(scene, _summary(scene), _truth(scene))
+    summary = _summary(scene)
+    styles = [PHASE_STYLE[p.phase] for p in summary.phases]
+    view = route_figure(scene, summary, _truth(scene))
     try:
         colours = {line.get_color() for line in view.top.lines}
-        assert {c for c, _ in PHASE_STYLE.values()} <= colours
+        assert {c for c, _ in styles} <= colours
         view.finish(view.title, str(tmp_path / "p.png"))  # draws the legend
         labels = {t.get_text() for t in view.fig.legends[0].get_texts()}
-        assert {label for _, label in PHASE_STYLE.values()} <= labels
+        assert {label for _, label in styles} <= labels
         assert {"start of the TCP path", "end of the TCP path"} <= labels
         assert PLANNED in labels
     finally:

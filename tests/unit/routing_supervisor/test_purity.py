@@ -21,6 +21,7 @@ PURE = (
     "retention",
     "waypoints",
     "route",
+    "recovery",
 )
 PACKAGE = Path(__file__).resolve().parents[3] / "services" / "routing_supervisor"
 ALLOWED_SHARED = {

@@ -1,5 +1,6 @@
-"""The route's bookkeeping has one writer: no module of the supervisor but `procedure.py`
-assigns to, or mutates in place, an attribute named like a field of `Route`."""
+"""The route's bookkeeping has one writer: no module of the supervisor outside the
+`procedure` package assigns to, or mutates in place, an attribute named like a field of
+`Route`."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from pathlib import Path
 from services.routing_supervisor.route import Route
 
 PACKAGE = Path(__file__).resolve().parents[3] / "services" / "routing_supervisor"
-WRITER = "procedure.py"
+WRITER = PACKAGE / "procedure"
 FIELDS = frozenset(f.name for f in dataclasses.fields(Route))
 MUTATORS = frozenset(
     {"append", "extend", "insert", "pop", "remove", "clear", "sort", "reverse", "__setitem__"}
@@ -79,14 +80,18 @@ def test_the_checker_sees_every_kind_of_write() -> None:
 
 
 def test_the_procedure_writes_the_route() -> None:
-    written = {name for _, name in route_writes((PACKAGE / WRITER).read_text(encoding="utf-8"))}
+    written = {
+        name
+        for path in WRITER.glob("*.py")
+        for _, name in route_writes(path.read_text(encoding="utf-8"))
+    }
     assert {"sbar_m", "next_clip", "clipped", "step", "opening_d_m", "near_solid"} <= written
 
 
 def test_no_other_module_writes_the_route() -> None:
     writes = {
-        path.name: route_writes(path.read_text(encoding="utf-8"))
-        for path in sorted(PACKAGE.glob("*.py"))
-        if path.name != WRITER
+        str(path.relative_to(PACKAGE)): route_writes(path.read_text(encoding="utf-8"))
+        for path in sorted(PACKAGE.rglob("*.py"))
+        if WRITER not in path.parents
     }
     assert {name: w for name, w in writes.items() if w} == {}

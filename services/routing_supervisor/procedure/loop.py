@@ -4,35 +4,31 @@ Close on the cable at c_1 and find D; then repeat sense (α, q, γ) → align �
 plan on the potential field → move → integrate ΔS, until the grasp point before the next
 clip is near; then grasp, run the scripted clipping skill, reopen to D past the clip, and
 go on until c_{N−1} is clipped. With `strategy="local-only"` it follows the local shape
-straight ahead, with no S_F and no field.
+straight ahead, with no S_F and no field. A lost cable and a missed insertion are
+recovered from (`recover.py`) instead of ending the route, within their budgets.
 """
 
 from __future__ import annotations
 
 import asyncio
 import logging
-from dataclasses import dataclass
 
 import numpy as np
 
 from services.routing_supervisor.alignment import align, aligned, compensate_q
-from services.routing_supervisor.clipping import grasp_before_m
-from services.routing_supervisor.closing import ClosingOutcome, ClosingParams, closing_step
 from services.routing_supervisor.inputs import Inputs
 from services.routing_supervisor.lookahead import lookahead
 from services.routing_supervisor.machine import RoutingState
-from services.routing_supervisor.near_target import near_enough
 from services.routing_supervisor.pose import TcpPose
+from services.routing_supervisor.procedure.actions import Actions
+from services.routing_supervisor.procedure.recover import Recover
+from services.routing_supervisor.recovery import recovery_for
 from services.routing_supervisor.requests import Requests
 from services.routing_supervisor.robot_link import RobotLink
 from services.routing_supervisor.route import (
     UP,
     Abort,
     Route,
-    check_retention,
-    check_touch,
-    consistent_sbar,
-    felt,
     horizontal,
     lookahead_gamma,
     slid_m,
@@ -41,16 +37,10 @@ from services.routing_supervisor.route import (
 from services.routing_supervisor.settings import Settings
 from services.routing_supervisor.skill import ClipSkill
 from services.routing_supervisor.summary import route_summary
-from services.routing_supervisor.touch import (
-    LocalShape,
-    TouchParams,
-    TouchStatus,
-    estimate_local_shape,
-)
+from services.routing_supervisor.touch import LocalShape, TouchParams, TouchStatus
 from services.routing_supervisor.transitions import Transitions
 from shared import keys
-from shared.abort_reasons import AbortReason
-from shared.curve import CableCurve
+from shared.abort_reasons import AbortReason, RecoveryKind
 from shared.messages import (
     CollisionEvent,
     LocalShapeEstimate,
@@ -67,91 +57,6 @@ _REACHED_TOLERANCE_M = 0.004
 _Q_RESENSE_M = 0.002
 _WAIT_FOR_SERVICES_S = 30.0
 _ABOVE_M = 0.05  # the approach comes down, and the end lifts, this far
-
-
-@dataclass(frozen=True)
-class _Actions:
-    """One sensing, gripper setting or request of the route, and what it records on it."""
-
-    s: Settings
-    inputs: Inputs
-    link: RobotLink
-    requests: Requests
-
-    async def at_d(self, r: Route, keep: bool) -> None:
-        """The fingers at D: with the sliding force, or kept with `past_solid_force_n`."""
-        force = self.s.past_solid_force_n if keep else self.s.slide_force_n
-        await self.link.grip_at(r.opening_d_m, force)
-
-    async def feel(self, r: Route, touch: TouchParams, *, steers: bool = False) -> LocalShape:
-        """The local shape from two new tactile frames; `steers`: the next motion acts on it."""
-        frame = await self.inputs.new_frames(2)
-        if steers:
-            self.link.sensed = frame  # named in that motion's request (tactile_seq)
-        return await asyncio.to_thread(estimate_local_shape, frame.forces_n, r.opening_d_m, touch)
-
-    async def sense(self, r: Route, touch: TouchParams) -> LocalShape:
-        """α, q, γ, with the limits of the fingers as they are; abort if lost or pinched."""
-        kept = felt(touch, r.near_solid, self.s.past_solid_force_n)
-        local = await self.feel(r, kept, steers=True)
-        check_touch(local)
-        return local
-
-    def grasp_before_m(self, r: Route) -> float:
-        """Arc from the grasp point to the next clip (`clipping.grasp_before_m`)."""
-        clip = r.scene.clips[r.next_clip]
-        return grasp_before_m(clip, self.requests.geometry, self.s.grasp_clearance_m)
-
-    async def estimate(
-        self, r: Route, tcp: TcpPose | None, also_clipped: tuple[int, ...] = ()
-    ) -> CableCurve:
-        """S_F, the cable held by the route's clipped clips and `also_clipped` (one just
-        filled, not yet counted); s̄ first made consistent with the TCP, if given."""
-        if tcp is not None:
-            fitted = consistent_sbar(r, tcp.position_m)
-            if abs(fitted - r.sbar_m) > 0.002:
-                moved = {"from_m": round(r.sbar_m, 4), "to_m": round(fitted, 4)}
-                log.info("ΔS corrected by the geometry", extra=moved)
-            r.sbar_m = fitted
-        est = await self.requests.estimate(
-            r.step,
-            r.scene,
-            tuple(sorted({*r.clipped, *also_clipped})),
-            tcp,
-            None if tcp is None else r.sbar_m,
-            r.nodes_m,  # the previous estimate: a few Newton steps, not twenty
-        )
-        shape = est.shape
-        r.compute_s += est.compute_s
-        r.max_strain = max(r.max_strain, shape.max_bending_strain)
-        r.nodes_m = shape.nodes_m
-        check_retention(r.scene, shape.clipped, shape.clip_forces_n)
-        return est.curve
-
-    async def plan(
-        self, r: Route, tcp: TcpPose, delta_chi_m: float, local: LocalShapeEstimate
-    ) -> tuple[list[TcpPose], float | None]:
-        """The goal poses of one step towards the next clip, and the planned fingers'
-        smallest gap to a solid along them (None: none in reach)."""
-        plan = await self.requests.plan(
-            r.step, r.scene, tcp, delta_chi_m, local, r.nodes_m, r.next_clip
-        )
-        result = plan.result
-        r.compute_s += plan.compute_s
-        if result.outcome != "reached":
-            end = result.goal_positions_m[-1] if len(result.goal_positions_m) else None
-            if not near_enough(
-                result.target_m, tcp.position_m, end, r.scene, self.requests.geometry, r.next_clip
-            ):
-                stuck = result.stuck_at_m
-                where = "" if stuck is None else f" at {np.round(stuck, 3).tolist()} m"
-                raise Abort(AbortReason.PLANNER_STUCK, f"{result.outcome}{where}")
-            log.info(
-                "the field's minimum lies short of O_T: moving there",
-                extra={"outcome": result.outcome, "step": r.step},
-            )
-        r.planned.append(result.path_m)
-        return plan.goals, result.clearance_m
 
 
 class Procedure:
@@ -171,7 +76,8 @@ class Procedure:
         self.machine = machine
         self.inputs = inputs
         self.link = link
-        self.act = _Actions(settings, inputs, link, requests)
+        self.act = Actions(settings, inputs, link, requests)
+        self.recover = Recover(settings, inputs, link, self.act, machine)
         self.skill = ClipSkill(settings, inputs, link)
         self.route: Route | None = None
         self._scene_key = keys.topic("routing.scene").key(settings.cell)
@@ -180,7 +86,13 @@ class Procedure:
     async def run_route(self, start: RouteStart) -> RouteSummary:
         """One whole route; always ends in a summary."""
         scene = start.scene
-        r = Route(start.route_id, start.strategy, scene, clipped=[0, len(scene.clips) - 1])
+        r = Route(
+            start.route_id,
+            start.strategy,
+            scene,
+            clipped=[0, len(scene.clips) - 1],
+            recovery=start.recovery,
+        )
         self.route = r
         self.machine.begin(r)
         self.inputs.uses_field = r.uses_field
@@ -234,9 +146,12 @@ class Procedure:
         await self.inputs.fresh(self.inputs.robot, "robot state")
         await self.inputs.fresh(self.inputs.tactile, "tactile frames")
         await self._approach(r)
-        await self._close(r, touch)
+        await self.act.close(r, touch, self.machine)
         while not r.routed:
-            await self._step(r, touch)
+            try:
+                await self._step(r, touch)
+            except Abort as abort:
+                await self._recover(r, abort)
         # Done: let go of the cable and lift clear.
         await self.link.gripper(self.s.approach_opening_m, self.s.slide_force_n)
         tcp = await self.inputs.tcp()
@@ -261,31 +176,25 @@ class Procedure:
         await self.link.gripper(self.s.approach_opening_m, self.s.slide_force_n)
         await self.link.move([above, grip_pose], self.s.approach_speed_m_s, "approach")
 
-    async def _close(self, r: Route, touch: TouchParams) -> None:
-        """Close in small steps until the pads feel the cable: that opening is D."""
-        self.machine.goto(S.CLOSING)
-        await self.link.gripper(self.s.closing_start_m, self.s.slide_force_n)
-        opening = self.s.closing_start_m
-        max_opening = self.act.requests.geometry.max_opening_m
-        params = ClosingParams(max_opening_m=max_opening, start_opening_m=opening, touch=touch)
-        start = await self.inputs.tcp()
-        shifted = 0.0  # the TCP's shift along its y axis, onto the cable (closing.py)
+    async def _recover(self, r: Route, abort: Abort) -> None:
+        """Recover from `abort` back into the loop, trying again while the budget lasts;
+        re-raise what no recovery is for."""
         while True:
-            frame = await self.inputs.new_frames(3)
-            decision = closing_step(opening, frame.forces_n, params, shifted)
-            if decision.outcome is ClosingOutcome.DONE:
-                r.opening_d_m = decision.opening_m
-                break
-            if decision.outcome is ClosingOutcome.FAILED:
-                raise Abort(AbortReason.CLOSING_FAILED, decision.reason)
-            if decision.outcome is ClosingOutcome.SHIFT:
-                shifted += decision.shift_m
-                onto = TcpPose(start.position_m + shifted * start.y_axis, start.quat_wxyz)
-                await self.link.move([onto], self.s.approach_speed_m_s, "centre on the cable")
-                continue
-            opening = decision.opening_m
-            await self.link.gripper(opening, self.s.slide_force_n)
-        log.info("found D", extra={"opening_m": r.opening_d_m, "shifted_m": shifted})
+            kind = recovery_for(abort.reason, r.recovery, r.uses_field)
+            if kind is None:
+                raise abort
+            self.recover.enter(r, kind, abort)
+            try:
+                if kind is RecoveryKind.MISSED_INSERTION:
+                    await self.recover.back_off(r)
+                    clip = r.scene.clips[r.next_clip - 1]
+                    before = self.act.grasp_before_m(r) + self.s.final_slide_m
+                    await self.recover.reacquire(r, kind, (clip.arc_to_next_m or 0.0) - before)
+                else:
+                    await self.recover.reacquire(r, kind, r.sbar_m)
+                return
+            except Abort as again:
+                abort = again
 
     # ------------------------------------------------------------------ one step
     async def _step(self, r: Route, touch: TouchParams) -> None:
@@ -319,7 +228,7 @@ class Procedure:
             local_msg = LocalShapeEstimate(
                 alpha_rad=local.alpha_rad, q_m=local.q_m, gamma_rad=local.gamma_rad
             )
-            goals, clearance = await self.act.plan(r, tcp, la.delta_chi_m, local_msg)
+            goals, clearance = await self.recover.planned_step(r, tcp, la.delta_chi_m, local_msg)
             # A step past a solid, the sensing and aligning after it and the step after
             # keep the fingers at D (docs/routing-supervisor.md, fingers at D).
             past = clearance is not None and clearance < self.s.past_solid_within_m
@@ -390,7 +299,7 @@ class Procedure:
         touch = TouchParams(cable_radius_m=r.scene.cable.outer_diameter_m / 2)
         if (await self.act.feel(r, touch)).status is TouchStatus.LOST:
             raise Abort(
-                AbortReason.CABLE_LOST,
+                AbortReason.INSERTION_MISSED,
                 f"no cable beside clip {clip_index + 1} after inserting it: the clip did not "
                 "take it",
             )
