@@ -55,6 +55,7 @@ class Job:
     name: str
     scene: Scene
     repeat: int
+    recovery: bool = True
 
 
 def scene_files(folder: Path) -> list[Path]:
@@ -63,9 +64,12 @@ def scene_files(folder: Path) -> list[Path]:
     return sorted(files, key=lambda p: p.name)
 
 
-def jobs_of(folder: Path, repeats: int, cell: CellConfig) -> list[Job]:
-    """Every route of the suite, placed in `cell`, repeats of a scene next to each other;
-    SceneError names a bad scene file or one whose route would leave the workspace."""
+def jobs_of(
+    folder: Path, repeats: int, cell: CellConfig, recovery: Sequence[bool] = (True,)
+) -> list[Job]:
+    """Every route of the suite, placed in `cell`, once per `recovery` mode, repeats of a
+    scene next to each other; SceneError names a bad scene file or one whose route would
+    leave the workspace."""
     files = scene_files(folder)
     if not files:
         raise SceneError(f"{folder}: no scene files (*.yaml, *.json) in it")
@@ -74,9 +78,10 @@ def jobs_of(folder: Path, repeats: int, cell: CellConfig) -> list[Job]:
         why = refusal(scene, cell)
         if why is not None:
             raise SceneError(f"{path}: refused in cell {cell.name}: {why}")
+    runs = ((n, s, m, r) for m in recovery for n, s in scenes for r in range(repeats))
     return [
-        Job(index=k, name=name, scene=scene, repeat=r + 1)
-        for k, (name, scene, r) in enumerate((n, s, r) for n, s in scenes for r in range(repeats))
+        Job(index=k, name=name, scene=scene, repeat=r + 1, recovery=mode)
+        for k, (name, scene, mode, r) in enumerate(runs)
     ]
 
 
@@ -98,6 +103,7 @@ def row_of(
         outcome="error",
         cause="could not run",
         reason=error,
+        recovery=job.recovery,
         inserted=(),
         held=None,
         wall_s=wall_s,
@@ -113,6 +119,7 @@ def row_of(
         held=held_clips(scene, truth),
         collisions=tuple(f"{c.body}→{c.solid} {c.solid_index + 1}" for c in collisions),
         steps=summary.steps,
+        recoveries={t.kind.value: (t.entered, t.recovered) for t in summary.recoveries},
         motion_s=summary.motion_s,
         compute_s=summary.compute_s,
         max_bending_strain=summary.max_bending_strain,
@@ -150,6 +157,7 @@ async def route_job(job: Job, out: Path, timeout_s: float) -> Outcome:
             on_up=watch,
             log_dir=out / "logs" / cell,
             ready_timeout_s=READY_TIMEOUT_S,
+            recovery=job.recovery,
         )
     except (BusError, LaunchError, TimeoutError) as exc:
         row = row_of(job, None, None, (), time.monotonic() - started, str(exc))
@@ -268,7 +276,8 @@ def _run(args: argparse.Namespace) -> int:
         return fail("suite", problem, EXIT_BAD_INPUT)
     try:
         cell = load_cell(Path(args.cell) if args.cell else default_cell())
-        jobs = jobs_of(folder, args.repeats, cell)
+        modes = {"on": (True,), "off": (False,), "both": (True, False)}[args.recovery]
+        jobs = jobs_of(folder, args.repeats, cell, modes)
         out = output_folder(Path(args.out).resolve())
         output_folder(out / "recordings")
     except ConfigError as exc:  # a SceneError is one
@@ -298,6 +307,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("folder", help="a folder of scene files, e.g. deploy/suites/public")
     p.add_argument("--workers", type=int, default=1, help="cells side by side (default 1)")
     p.add_argument("--repeats", type=int, default=1, help="routes per scene (default 1)")
+    p.add_argument(
+        "--recovery",
+        choices=("on", "off", "both"),
+        default="on",
+        help="route with recovery, without it (as the paper), or every scene both ways in "
+        "this run (default on)",
+    )
+    p.add_argument(
+        "--no-recovery",
+        dest="recovery",
+        action="store_const",
+        const="off",
+        help="the same as --recovery off",
+    )
     p.add_argument("--out", default="out/suite", help="tables, pictures and recordings go here")
     p.add_argument(
         "--ray",

@@ -37,6 +37,8 @@ class RouteRow:
     compute_s: float = 0.0
     wall_s: float = 0.0
     max_bending_strain: float = 0.0
+    recovery: bool = True  # the route could recover (False: --no-recovery)
+    recoveries: dict[str, tuple[int, int]] = field(default_factory=dict)  # kind: (in, out)
     extra: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -70,6 +72,10 @@ class RouteRow:
         d["collided"] = " ".join(self.collisions)
         extra = d.pop("extra")
         d.update(extra)
+        d["recovery"] = int(self.recovery)
+        d["recoveries"] = " ".join(
+            f"{kind.replace(' ', '_')}:{i}/{o}" for kind, (i, o) in self.recoveries.items()
+        )
         d["succeeded"] = int(self.succeeded)
         agrees = self.claim_agrees
         d["claim_agrees"] = "?" if agrees is None else int(agrees)
@@ -118,12 +124,35 @@ def summarise(rows: Sequence[RouteRow]) -> dict[str, Any]:
         }
 
     hoses = sorted({r.hose for r in rows})
+    modes = sorted({r.recovery for r in rows}, reverse=True)
     return {
         "all": part(rows),
         "per_hose": {h: part([r for r in rows if r.hose == h]) for h in hoses},
+        "per_recovery": {
+            ("on" if m else "off"): part([r for r in rows if r.recovery is m]) for m in modes
+        },
+        "recoveries": recovery_tally(rows),
         "causes": dict(Counter(r.cause for r in rows if not r.succeeded).most_common()),
         "collided": dict(Counter(c for r in rows for c in r.collisions).most_common()),
     }
+
+
+def recovery_tally(rows: Sequence[RouteRow]) -> dict[str, dict[str, int]]:
+    """Per recovery kind over the rows: routes that entered it, times entered and
+    recovered, routes that ended routed after it, and collisions in the routes that
+    entered it (a collision ends a route, so this bounds those during a recovery)."""
+    out: dict[str, dict[str, int]] = {}
+    for r in rows:
+        for kind, (entered, recovered) in r.recoveries.items():
+            t = out.setdefault(
+                kind, {"routes": 0, "entered": 0, "recovered": 0, "routed": 0, "collisions": 0}
+            )
+            t["routes"] += 1
+            t["entered"] += entered
+            t["recovered"] += recovered
+            t["routed"] += r.outcome == "routed"
+            t["collisions"] += len(r.collisions)
+    return out
 
 
 def _model_error(r: RouteRow) -> str:
@@ -148,18 +177,21 @@ def _fmt(v: float | None, digits: int = 2) -> str:
 def markdown(rows: Sequence[RouteRow]) -> str:
     """The per-route table, the per-hose summary and the histogram of failure causes."""
     out = [
-        "| scene | # | hose | clips | outcome | inserted | held | collisions | steps "
-        "| motion/clip s | compute share | max strain | model error mm (median / worst) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| scene | # | hose | clips | recovery | outcome | inserted | held | collisions | steps "
+        "| motion/clip s | compute share | max strain | model error mm (median / worst) "
+        "| recoveries (entered/recovered) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         f = r.flat()
         outcome = r.outcome + (f" ({r.reason})" if r.reason else "")
+        recovered = ", ".join(f"{k} {i}/{o}" for k, (i, o) in r.recoveries.items()) or "–"
         out.append(
-            f"| {r.scene} | {r.repeat} | {r.hose} | {r.intermediate_clips} | {outcome} | "
+            f"| {r.scene} | {r.repeat} | {r.hose} | {r.intermediate_clips} | "
+            f"{'on' if r.recovery else 'off'} | {outcome} | "
             f"{f['inserted']} | {f['held']} | {f['collided'] or 0} | {r.steps} | "
             f"{f['motion_per_clip_s'] or '–'} | {f['compute_share']} | "
-            f"{f['max_bending_strain']} | {_model_error(r)} |"
+            f"{f['max_bending_strain']} | {_model_error(r)} | {recovered} |"
         )
     s = summarise(rows)
     out += [
@@ -176,6 +208,25 @@ def markdown(rows: Sequence[RouteRow]) -> str:
             f"| {p['max_bending_strain']:.4f} | {_mm(p['model_error_median_m'])} / "
             f"{_mm(p['model_error_worst_m'])} |"
         )
+    if len(s["per_recovery"]) > 1:
+        out += ["", "| recovery | succeeded | routed | collisions |", "|---|---|---|---|"]
+        out += [
+            f"| {mode} | {_pct(p['succeeded'], p['routes'])} | {_pct(p['routed'], p['routes'])} "
+            f"| {p['collisions']} |"
+            for mode, p in s["per_recovery"].items()
+        ]
+    if s["recoveries"]:
+        out += [
+            "",
+            "| recovery of | routes entering | entered | recovered | routes then routed "
+            "| collisions in those routes |",
+            "|---|---|---|---|---|---|",
+        ]
+        out += [
+            f"| {kind} | {t['routes']} | {t['entered']} | {t['recovered']} | {t['routed']} "
+            f"| {t['collisions']} |"
+            for kind, t in s["recoveries"].items()
+        ]
     out += ["", "| failure cause | routes |", "|---|---|"]
     out += [
         f"| {cause or '(routed, a clip not holding)'} | {n} |" for cause, n in s["causes"].items()

@@ -78,3 +78,35 @@ def test_summary_per_hose_causes_and_collisions() -> None:
 def test_hoses_are_told_apart_by_modulus() -> None:
     assert hose_name(1e8) == "soft"
     assert hose_name(1e9) == "pa12"
+
+
+def test_recoveries_are_tallied_per_kind_and_the_modes_side_by_side() -> None:
+    rows = [
+        _row(recoveries={"cable lost": (2, 1), "missed insertion": (1, 1)}),
+        _row(
+            outcome="aborted",
+            cause="collision",
+            inserted=(),
+            held=(),
+            collisions=("fingers→clip 2",),
+            recoveries={"cable lost": (1, 0)},
+        ),
+        _row(recovery=False, outcome="aborted", cause="insertion_missed", inserted=(), held=()),
+    ]
+    s = summarise(rows)
+    assert s["recoveries"] == {
+        "cable lost": {"routes": 2, "entered": 3, "recovered": 1, "routed": 1, "collisions": 1},
+        "missed insertion": {
+            "routes": 1,
+            "entered": 1,
+            "recovered": 1,
+            "routed": 1,
+            "collisions": 0,
+        },
+    }
+    assert s["per_recovery"]["on"]["succeeded"] == 1
+    assert s["per_recovery"]["off"]["routes"] == 1
+    table = markdown(rows)
+    assert "| cable lost | 2 | 3 | 1 | 1 | 1 |" in table
+    assert "| off | 0/1 (0 %) | 0/1 (0 %) | 0 |" in table
+    assert rows[0].flat()["recoveries"] == "cable_lost:2/1 missed_insertion:1/1"
