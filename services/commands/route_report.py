@@ -89,6 +89,7 @@ def summary_dict(summary: RouteSummary) -> dict[str, Any]:
         "steps": summary.steps,
         "compute_s": round(summary.compute_s, 3),
         "motion_s": round(summary.motion_s, 3),
+        "recoveries": [t.model_dump(mode="json") for t in summary.recoveries],
         "executed_path_m": summary.executed_path_m.round(5).tolist(),
     }
 
@@ -114,6 +115,9 @@ def report(
     print(f"collisions         {summary.collisions}")
     print(f"max bending strain {summary.max_bending_strain:.4f}")
     print(f"steps              {summary.steps}")
+    if summary.recoveries:
+        done = ", ".join(f"{t.kind} {t.recovered}/{t.entered}" for t in summary.recoveries)
+        print(f"recovered/entered  {done}")
     print(f"compute / motion   {summary.compute_s:.2f} s / {summary.motion_s:.2f} s")
     if json_file is not None:
         json_file.write_text(json.dumps(summary_dict(summary), indent=1))
