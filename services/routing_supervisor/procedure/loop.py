@@ -293,7 +293,16 @@ class Procedure:
         curve = None
         if r.uses_field:
             r.nodes_m = None  # held differently now: a warm start found a buckled shape
-            curve = await self.act.estimate(r, None, also_clipped=(clip_index,))
+            try:
+                curve = await self.act.estimate(r, None, also_clipped=(clip_index,))
+            except Abort as pulled:
+                if pulled.reason is not AbortReason.CABLE_PULLED_OUT:
+                    raise
+                raise Abort(
+                    pulled.reason,
+                    f"{pulled.detail} with the cable at rest in it: no motion of the gripper "
+                    "changes that",
+                ) from None
         await self.skill.regrasp(clip, tcp, x_axis, curve, r.opening_d_m)
         r.expected_clip = None
         touch = TouchParams(cable_radius_m=r.scene.cable.outer_diameter_m / 2)
