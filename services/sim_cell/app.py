@@ -15,7 +15,8 @@ Like a robot controller's EGM link, the robot halts with a fault when the driver
 command for `link_timeout_s` while it moves; the next command clears that fault. Faults
 for tests (`services/sim_cell/faults.py`: dropped, delayed, duplicated, reordered or frozen
 `sim/robot` and `sim/pads` messages, a controller fault) come from the settings at start
-and from `sim/fault` while running.
+and from `sim/fault` while running; a `sim/disturb` pushes the hose between the pads once
+(`SimWorld.disturb`, docs/faults.md).
 """
 
 from __future__ import annotations
@@ -23,21 +24,24 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from services.sim_cell.events import CableCaptured, CableLeftClip
+from services.sim_cell.events import CableCaptured, CableLeftClip, HoseDisturbed
 from services.sim_cell.faults import FaultyStream
 from services.sim_cell.settings import Settings
 from services.sim_cell.world import SimWorld
 from shared import keys
 from shared.bus_endpoints import Subscription
+from shared.bus_protocol import Bus
 from shared.cell_config import gripper_of
 from shared.errors import DriverError
 from shared.messages import (
     Pose,
     SimCommand,
     SimContact,
+    SimDisturbance,
     SimEvent,
     SimFaults,
     SimPadForces,
@@ -48,6 +52,24 @@ from shared.runtime import ServiceContext, service_main
 from shared.scene import Scene, load_scene
 
 log = logging.getLogger("cableroute.sim_cell")
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """What the cell takes from the bus each cycle: commands, fault settings, disturbances."""
+
+    commands: Subscription[SimCommand]
+    faults: Subscription[SimFaults]
+    disturbances: Subscription[SimDisturbance]
+
+    @classmethod
+    def subscribe(cls, bus: Bus, cell: str) -> Inputs:
+        """Subscribe to `sim/cmd`, `sim/fault` and `sim/disturb` of ``cell``, every sample."""
+        return cls(
+            bus.subscribe(keys.topic("sim.cmd").key(cell), SimCommand, latest_only=False),
+            bus.subscribe(keys.topic("sim.fault").key(cell), SimFaults, latest_only=False),
+            bus.subscribe(keys.topic("sim.disturb").key(cell), SimDisturbance, latest_only=False),
+        )
 
 
 class SimCell:
@@ -131,25 +153,45 @@ class SimCell:
             self.ctx.counters["bad_commands"] = self.ctx.counters.get("bad_commands", 0) + 1
             log.warning("command refused", extra={"kind": cmd.kind, "error": str(exc)})
 
-    def take_commands(
-        self, commands: Subscription[SimCommand], faults: Subscription[SimFaults]
-    ) -> None:
-        """Apply every command and fault setting that has arrived, in order."""
-        while (cmd := commands.try_recv()) is not None:
-            self.apply(cmd)
-        while (injected := faults.try_recv()) is not None:
-            self.set_faults(injected)
+    def disturb(self, push: SimDisturbance) -> None:
+        """Push the hose between the pads once; a push the world cannot do is logged."""
+        w = self.world
+        try:
+            given = push.displace_cable_m  # None: out_of_fingers (the message has one of two)
+            done = w.disturb(w.out_of_fingers_m() if given is None else given)
+        except (ValueError, DriverError) as exc:
+            self.ctx.counters["bad_disturbances"] = self.ctx.counters.get("bad_disturbances", 0) + 1
+            log.warning("disturbance refused", extra={"seq": push.seq, "error": str(exc)})
+            return
+        self.ctx.counters["disturbances"] = self.ctx.counters.get("disturbances", 0) + 1
+        log.warning(
+            "disturbance applied",
+            extra={
+                "seq": push.seq,
+                "displacement_e_mm": np.round(done.displacement_e_m * 1000, 2).tolist(),
+                "arc_m": round(done.arc_m, 4),
+                "moved_vertices": done.moved,
+                "reach_m": [round(r, 3) for r in done.reach_m],
+            },
+        )
 
-    async def cycle(
-        self, commands: Subscription[SimCommand], faults: Subscription[SimFaults], steps: int
-    ) -> None:
+    def take_commands(self, inputs: Inputs) -> None:
+        """Apply every command, fault setting and disturbance that has arrived, in order."""
+        while (cmd := inputs.commands.try_recv()) is not None:
+            self.apply(cmd)
+        while (injected := inputs.faults.try_recv()) is not None:
+            self.set_faults(injected)
+        while (push := inputs.disturbances.try_recv()) is not None:
+            self.disturb(push)
+
+    async def cycle(self, inputs: Inputs, steps: int) -> None:
         """One control cycle: commands, `steps` physics steps, the commands that came during
         them, then the publications due."""
         w = self.world
-        self.take_commands(commands, faults)
+        self.take_commands(inputs)
         self.check_link(self.ctx.clock.monotonic())
         await asyncio.to_thread(w.step, steps)
-        self.take_commands(commands, faults)
+        self.take_commands(inputs)
         self.try_captures()
         self.publish_robot()
         if w.time_s >= self.next_pads_s - 1e-9:
@@ -263,7 +305,7 @@ class SimCell:
         )
 
     def publish_events(self) -> None:
-        """Capture, release and collision events since the last cycle."""
+        """Capture, release, collision and disturbance events since the last cycle."""
         for e in self.world.events():
             if isinstance(e, CableCaptured):
                 msg = SimEvent(
@@ -279,6 +321,16 @@ class SimCell:
                     kind="left_clip",
                     clip=e.clip_index,
                     detail=f"pulled out with {e.force_n:.2f} N",
+                )
+            elif isinstance(e, HoseDisturbed):
+                x, y, z = (1000.0 * e.displacement_e_m).tolist()
+                before, after = e.reach_m
+                msg = SimEvent(
+                    sim_time_s=e.time_s,
+                    kind="disturbed",
+                    detail=f"hose between the pads (arc {e.arc_m:.3f} m) pushed by "
+                    f"({x:.1f}, {y:.1f}, {z:.1f}) mm in the TCP frame; {e.moved} vertices, "
+                    f"fading over {before:.3f} m before and {after:.3f} m after",
                 )
             else:
                 msg = SimEvent(
@@ -316,12 +368,7 @@ async def run(ctx: ServiceContext) -> None:
         tcp_start_m=tcp_start(scene, settings.tcp_start_height_m),
     )
     cell = SimCell(ctx, settings, scene, world)
-    commands = ctx.bus.subscribe(
-        keys.topic("sim.cmd").key(settings.cell), SimCommand, latest_only=False
-    )
-    faults = ctx.bus.subscribe(
-        keys.topic("sim.fault").key(settings.cell), SimFaults, latest_only=False
-    )
+    inputs = Inputs.subscribe(ctx.bus, settings.cell)
     period = 1.0 / settings.robot_rate_hz
     steps = max(round(period / world.timestep_s), 1)
     ctx.counters.update(cycles=0, overruns=0)
@@ -329,7 +376,7 @@ async def run(ctx: ServiceContext) -> None:
     deadline = ctx.clock.monotonic()
     cycle = 0
     while True:
-        await cell.cycle(commands, faults, steps)
+        await cell.cycle(inputs, steps)
         cycle += 1
         ctx.counters["cycles"] = cycle
         deadline += period

@@ -73,6 +73,12 @@ class ClipCaptures:
         """Indices of the intermediate clips holding the hose now."""
         return frozenset(self._captures)
 
+    def held_vertices(self) -> frozenset[int]:
+        """The hose vertices the capturing clips hold now."""
+        return frozenset(
+            v for s in self.sites if s.clip_index in self._captures for v in s.vertices
+        )
+
     def try_capture(self, clip_index: int, time_s: float) -> bool:
         """Capture the hose in intermediate clip ``clip_index`` (0-based) if it is in the clip.
 

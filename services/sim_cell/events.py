@@ -1,4 +1,5 @@
-"""Events of the simulated cell: the gripper touching fixtures, clips taking or losing the hose."""
+"""Events of the simulated cell: the gripper touching fixtures, clips taking or losing the hose,
+a test pushing the hose."""
 
 from __future__ import annotations
 
@@ -57,4 +58,17 @@ class CableLeftClip:
     force_n: float
 
 
-Event = Collision | CableCaptured | CableLeftClip
+@dataclass(frozen=True)
+class HoseDisturbed:
+    """A test pushed the hose between the pads (``disturbance.Push``): by ``displacement_e_m``
+    (3,) m in {E}, centred at rest arc ``arc_m``, ``moved`` vertices, fading out over
+    ``reach_m`` of arc before and after the pads."""
+
+    time_s: float
+    displacement_e_m: F64Array
+    arc_m: float
+    moved: int
+    reach_m: tuple[float, float]
+
+
+Event = Collision | CableCaptured | CableLeftClip | HoseDisturbed

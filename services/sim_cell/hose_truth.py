@@ -17,10 +17,13 @@ class HoseTruth:
         self.data = data
         self.layout = layout
         free = [v for v in range(layout.n_edges + 1) if v not in layout.pinned]
-        self.free_dofs = np.array(
-            [model.jnt_dofadr[model.joint(f"hv{v}_{a}").id] for v in free for a in "xyz"],
-            dtype=np.int64,
-        )
+        self.free_vertices = np.array(free, dtype=np.int64)
+        """Indices of the vertices on slide joints (not pinned)."""
+        joints = [model.joint(f"hv{v}_{a}").id for v in free for a in "xyz"]
+        self.free_dofs = np.array([model.jnt_dofadr[j] for j in joints], dtype=np.int64)
+        """qvel addresses (3 per free vertex, x y z) of the free vertices' slide joints."""
+        self.free_qpos = np.array([model.jnt_qposadr[j] for j in joints], dtype=np.int64)
+        """qpos addresses of the same joints: a free vertex's offset from its compile pose."""
 
     def centreline(self) -> F64Array:
         """Hose vertex positions (n+1, 3) in m, from the cable's start to its end."""

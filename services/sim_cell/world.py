@@ -13,6 +13,7 @@ gripper against clips and obstacles), ``hose`` (``hose_truth.HoseTruth``), ``cla
 (``clamp_forces.ClampReactions``) and ``clips`` (``clip_capture.ClipCaptures``). Clip 1 and
 clip N hold the hose ends for good (pinned vertices); the hose passes through clip bodies
 (only the gripper collides with them) and an intermediate clip holds it once captured.
+``disturb`` is a test's hook: it pushes the hose between the pads (``disturbance``).
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ from services.sim_cell.clamp_forces import ClampReactions
 from services.sim_cell.clip_capture import ClipCaptures
 from services.sim_cell.compile import compile_cell
 from services.sim_cell.contacts import Touches, sample_contacts
-from services.sim_cell.events import Contact, Event
+from services.sim_cell.disturbance import Push, out_of_fingers_m, push_hose
+from services.sim_cell.events import Contact, Event, HoseDisturbed
 from services.sim_cell.fingers import Fingers
 from services.sim_cell.hose_truth import HoseTruth
 from services.sim_cell.mjcf.cell import CellModel, scene_model
@@ -267,6 +269,42 @@ class SimWorld:
     def clamp_forces(self) -> F64Array:
         """Force (n_clamps, 3) in N the hose exerts on each clamp (``ClampReactions``)."""
         return self.clamps.forces(self.data)
+
+    def out_of_fingers_m(self) -> F64Array:
+        """The push (3,) m in {E} that takes the hose out of the fingers, down past the
+        fingertips (``disturbance.out_of_fingers_m``)."""
+        self._fingers()
+        return out_of_fingers_m(self._geometry(), self.hose.layout.radius_m)
+
+    def disturb(self, displacement_e_m: Sequence[float] | F64Array) -> Push:
+        """Move the hose between the pads by ``displacement_e_m`` (3,) m in {E} at once
+        (``disturbance.push_hose``); a ``HoseDisturbed`` event says what moved.
+
+        ValueError when no hose lies between the pads, a clip holds it there, or the push
+        would carry it through a pad.
+        """
+        fingers = self._fingers()
+        held = np.zeros(self.hose.layout.n_edges + 1, dtype=np.bool_)
+        held[list(self.hose.layout.pinned)] = True
+        if self.clips is not None:
+            held[list(self.clips.held_vertices())] = True
+        push = push_hose(
+            self.model,
+            self.data,
+            self.hose,
+            held,
+            self.tcp_pose(),
+            self._geometry(),
+            fingers.opening_m(),
+            np.asarray(displacement_e_m, dtype=np.float64),
+        )
+        self._events.append(
+            HoseDisturbed(self.time_s, push.displacement_e_m, push.arc_m, push.moved, push.reach_m)
+        )
+        return push
+
+    def _geometry(self) -> GripperGeometry:
+        return self.gripper if self.gripper is not None else GripperGeometry()
 
     def _clips(self) -> ClipCaptures:
         if self.clips is None:

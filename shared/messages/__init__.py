@@ -31,6 +31,7 @@ from shared.messages.shape import CableShape, ShapeRequest
 from shared.messages.sim import (
     SimCommand,
     SimContact,
+    SimDisturbance,
     SimEvent,
     SimFaults,
     SimPadForces,
@@ -71,6 +72,7 @@ __all__ = [
     "ShapeRequest",
     "SimCommand",
     "SimContact",
+    "SimDisturbance",
     "SimEvent",
     "SimFaults",
     "SimPadForces",

@@ -3,13 +3,15 @@
 `SimCommand`/`SimRobotState`/`SimPadForces` link the gateways' sim drivers to the
 `sim_cell` service (the stand-in for the robot controller and the pads' electronics).
 `SimTruth` and `SimEvent` are ground truth the real world does not give: only sim drivers,
-tests and pictures may read them.
+tests and pictures may read them. `SimFaults` and `SimDisturbance` are tests' hooks into the
+simulated cell (docs/faults.md).
 """
 
 from __future__ import annotations
 
 from typing import Annotated, ClassVar, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from shared.arrays import F64Array, NdArray, Points3
@@ -90,10 +92,11 @@ class SimTruth(Message):
 
 
 class SimEvent(Message):
-    """Something the physical cell would do: capture, release, collision."""
+    """Something the physical cell would do: capture, release, collision; or a test's
+    `SimDisturbance` applied (`disturbed`)."""
 
     sim_time_s: float = Field(ge=0)
-    kind: Literal["captured", "left_clip", "collision"]
+    kind: Literal["captured", "left_clip", "collision", "disturbed"]
     clip: int | None = None
     detail: str = ""
 
@@ -119,3 +122,34 @@ class SimFaults(Message):
     robot_fault: str | None = Field(
         None, max_length=200, description="the simulated controller reports this fault"
     )
+
+
+DISTURBANCE_LIMIT_M = 0.05
+"""Largest push a `SimDisturbance` may ask for: a hose pushed out of the fingers, not moved
+somewhere else."""
+
+
+class SimDisturbance(Message):
+    """A one-shot push of the hose between the simulated pads (tests only, never a real cell).
+
+    `displace_cable_m` (3,) m in the TCP frame {E}: x along the cable, y the fingers'
+    closing axis, z the approach axis (up, from the fingertips to the wrist). Or
+    `out_of_fingers`: the simulated cell's push down past the fingertips, −z by
+    h_pad/2 − z_fingertips + 2·r_cable (26 mm on the simulated gripper). Exactly one.
+    """
+
+    displace_cable_m: Vec3Array | None = None
+    out_of_fingers: bool = False
+
+    @model_validator(mode="after")
+    def _one_push(self) -> SimDisturbance:
+        if (self.displace_cable_m is not None) == self.out_of_fingers:
+            raise ValueError("give exactly one of displace_cable_m and out_of_fingers")
+        if self.displace_cable_m is not None:
+            size = float(np.linalg.norm(self.displace_cable_m))
+            if size > DISTURBANCE_LIMIT_M:
+                raise ValueError(
+                    f"displace_cable_m is {size * 1000:.1f} mm long, more than the "
+                    f"{DISTURBANCE_LIMIT_M * 1000:.0f} mm limit"
+                )
+        return self

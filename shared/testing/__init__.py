@@ -31,6 +31,7 @@ from shared.messages import (
     ShapeRequest,
     SimCommand,
     SimContact,
+    SimDisturbance,
     SimEvent,
     SimFaults,
     SimPadForces,
@@ -225,4 +226,5 @@ def example_messages(rng: np.random.Generator) -> list[Message]:
         ),
         SimEvent(sim_time_s=1.0, kind="captured", clip=1),
         SimFaults(robot=StreamFaults(drop=0.1, jitter_s=0.05), robot_fault="motor overheated"),
+        SimDisturbance(displace_cable_m=np.array([0.0, 0.002, -0.01])),
     ]

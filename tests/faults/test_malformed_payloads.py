@@ -50,6 +50,7 @@ LISTENERS: dict[str, tuple[str, ...]] = {
     "sim.pads": (keys.TACTILE_GATEWAY,),
     "sim.cmd": (keys.SIM_CELL,),
     "sim.fault": (keys.SIM_CELL,),
+    "sim.disturb": (keys.SIM_CELL,),
     "robot.state": (keys.ROUTING_SUPERVISOR,),
     "tactile.frame": (keys.ROUTING_SUPERVISOR,),
     "robot.outcome": (keys.ROUTING_SUPERVISOR,),
