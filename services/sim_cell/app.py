@@ -16,7 +16,8 @@ command for `link_timeout_s` while it moves; the next command clears that fault.
 for tests (`services/sim_cell/faults.py`: dropped, delayed, duplicated, reordered or frozen
 `sim/robot` and `sim/pads` messages, a controller fault) come from the settings at start
 and from `sim/fault` while running; a `sim/disturb` pushes the hose between the pads once
-(`SimWorld.disturb`, docs/faults.md).
+(`SimWorld.disturb`), and `clip_offsets_m` builds clips away from the scene's positions
+(docs/faults.md).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from services.sim_cell.clip_offsets import offset_clips
 from services.sim_cell.events import CableCaptured, CableLeftClip, HoseDisturbed
 from services.sim_cell.faults import FaultyStream
 from services.sim_cell.settings import Settings
@@ -357,7 +359,12 @@ async def run(ctx: ServiceContext) -> None:
     settings = ctx.settings
     if not isinstance(settings, Settings):
         raise TypeError("sim_cell needs its own Settings")
-    scene = load_scene(settings.scene_file)
+    scene = offset_clips(load_scene(settings.scene_file), settings.clip_offsets_m)
+    if settings.clip_offsets_m:
+        log.warning(
+            "clips built away from the scene",
+            extra={"offsets_m": {str(i): list(o) for i, o in settings.clip_offsets_m.items()}},
+        )
     world = await asyncio.to_thread(
         SimWorld,
         scene,

@@ -5,10 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import ClassVar
 
-from pydantic import Field
+from pydantic import Field, model_validator
 from pydantic_settings import SettingsConfigDict
 
+from services.sim_cell.clip_offsets import offset_clips
 from shared.messages import SimFaults
+from shared.scene import load_scene
 from shared.settings import ServiceSettings
 
 
@@ -52,3 +54,16 @@ class Settings(ServiceSettings):
         description="faults injected from the start (JSON in SIM_CELL_FAULTS); `sim/fault` "
         "changes them while running",
     )
+    clip_offsets_m: dict[int, tuple[float, float, float]] = Field(
+        default_factory=dict,
+        description="clips built away from the scene (JSON in SIM_CELL_CLIP_OFFSETS_M, e.g. "
+        '{"1": [0.01, 0, 0]}): 0-based intermediate clip index → offset in m in the world '
+        "frame, at most the clip's radius; every other service keeps the scene's position",
+    )
+
+    @model_validator(mode="after")
+    def _offsets_fit_the_scene(self) -> Settings:
+        """Offsets are checked against the scene at once (ConfigError naming the clip)."""
+        if self.clip_offsets_m:
+            offset_clips(load_scene(self.scene_file), self.clip_offsets_m)
+        return self

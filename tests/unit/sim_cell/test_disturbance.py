@@ -1,19 +1,27 @@
-"""The fault hooks of the simulated cell: a push of the hose between the pads.
+"""The fault hooks of the simulated cell: a push of the hose between the pads, misplaced clips.
 
 Each world test builds its own world (about 1 s of CPU on a 2-core machine).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
+from services.sim_cell.clip_capture import ClipCaptures
+from services.sim_cell.clip_offsets import offset_clips
 from services.sim_cell.disturbance import out_of_fingers_m, push_weights
 from services.sim_cell.events import HoseDisturbed
+from services.sim_cell.settings import Settings
 from services.sim_cell.world import SimWorld
 from shared.arrays import F64Array
+from shared.errors import ConfigError
 from shared.gripper import GripperGeometry
 from shared.messages import SimDisturbance
+from shared.runtime import load_settings
+from shared.scene import Scene, parse_scene
 
 from .cells import capture_scene, grasp, run_until_done, straight_scene
 
@@ -112,3 +120,76 @@ def test_a_disturbance_is_one_push_of_bounded_size() -> None:
         SimDisturbance(displace_cable_m=np.zeros(3), out_of_fingers=True)
     with pytest.raises(ValueError, match=r"60\.0 mm long"):
         SimDisturbance(displace_cable_m=np.array([0.0, 0.0, -0.06]))
+
+
+def _moved(scene: Scene, index: int, position_m: np.ndarray) -> Scene:
+    """``scene`` with clip ``index`` at ``position_m`` (the scene file a test would write)."""
+    clips = [c.model_dump() for c in scene.clips]
+    clips[index]["position_m"] = tuple(float(x) for x in position_m)
+    return parse_scene({**scene.model_dump(), "clips": clips})
+
+
+def test_a_clip_built_with_an_offset_sits_and_captures_at_the_scene_position_plus_offset() -> None:
+    # Where the middle clip's stretch of hose hangs at rest (about straight below the clips'
+    # line). Clip bodies never touch the hose, so it hangs there in every world with these
+    # end clips and arcs whose intermediate clip lies on the +y side (the initial bow's side).
+    arc = capture_scene().clip_arcs_m()[1]
+    resting, _ = SimWorld(capture_scene(), None, rng=None).hose_point(arc)
+    target = resting + np.array([0.0, 0.001, 0.0])  # 1 mm beside the hose, on the +y side
+    offset = (0.0, 0.0, -0.01)
+    scene = _moved(capture_scene(), 1, target - offset)  # the scene's clip, 1 cm higher
+    world = SimWorld(offset_clips(scene, {1: offset}), None, rng=None)
+    built = world.data.xpos[world.model.body("clip1").id]
+    # (the MJCF writes 9 significant digits)
+    assert built == pytest.approx(np.asarray(scene.clips[1].position_m) + offset, abs=1e-8)
+    assert world.hose_point(arc)[0] == pytest.approx(resting, abs=1e-9)
+    at_scene = ClipCaptures(
+        world.model, world.data, scene, world.cell.capture_sites, world.hose, []
+    )
+    assert not at_scene.try_capture(1, world.time_s)  # 10 mm from the scene's clip point
+    assert world.try_capture(1)
+    world.step(300)
+    held, _ = world.hose_point(arc)
+    assert held == pytest.approx(target, abs=0.002)
+
+
+@pytest.mark.parametrize(
+    ("offsets", "match"),
+    [
+        ({0: (0.01, 0.0, 0.0)}, r"\[0\]: clip 0 is not an intermediate clip"),
+        ({2: (0.01, 0.0, 0.0)}, r"\[2\]: clip 2 is not an intermediate clip"),
+        ({5: (0.01, 0.0, 0.0)}, r"\[5\]: clip 5 is not an intermediate clip"),
+        ({1: (0.0, 0.02, 0.0)}, r"\[1\]: the offset is 20.0 mm long, more than .* 15.0 mm"),
+        ({1: (float("nan"), 0.0, 0.0)}, r"\[1\]: the offset must be 3 finite numbers"),
+        ({1: (0.0, 0.0, 0.0, 0.0)}, r"\[1\]: the offset must be 3 finite numbers"),
+    ],
+)
+def test_bad_clip_offsets_give_one_clear_error(
+    offsets: dict[int, tuple[float, ...]], match: str
+) -> None:
+    with pytest.raises(ConfigError, match=match) as info:
+        offset_clips(capture_scene(), offsets)
+    assert "\n" not in str(info.value)
+
+
+def test_clip_offsets_the_scene_cannot_take_are_refused_with_the_scenes_reason() -> None:
+    straight = straight_scene().model_dump()
+    half = {**straight["clips"][0], "arc_to_next_m": 0.3}
+    middle = {**half, "position_m": (0.3, 0.0, 0.2)}
+    scene = parse_scene({**straight, "clips": [half, middle, straight["clips"][1]]})
+    with pytest.raises(ConfigError, match=r"impossible: .*shorter than") as info:
+        offset_clips(scene, {1: (0.01, 0.0, 0.0)})  # taut: the second span is now too short
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.usefixtures("clean_env")
+def test_clip_offsets_setting_reads_json_and_is_checked_against_the_scene(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    scene_file = Path(__file__).resolve().parents[3] / "deploy" / "scenarios" / "default.yaml"
+    monkeypatch.setenv("SIM_CELL_SCENE_FILE", str(scene_file))
+    monkeypatch.setenv("SIM_CELL_CLIP_OFFSETS_M", '{"1": [0.0, 0.01, -0.005]}')
+    assert load_settings(Settings).clip_offsets_m == {1: (0.0, 0.01, -0.005)}
+    monkeypatch.setenv("SIM_CELL_CLIP_OFFSETS_M", '{"2": [0.0, 0.01, 0.0]}')
+    with pytest.raises(ConfigError, match=r"CLIP_OFFSETS_M\[2\]: clip 2 is not an intermediate"):
+        load_settings(Settings)
