@@ -32,6 +32,7 @@ from shared.messages.shape import CableShape, ShapeRequest
 from shared.messages.sim import (
     SimCommand,
     SimContact,
+    SimDisturbance,
     SimEvent,
     SimFaults,
     SimPadForces,
@@ -73,6 +74,7 @@ __all__ = [
     "ShapeRequest",
     "SimCommand",
     "SimContact",
+    "SimDisturbance",
     "SimEvent",
     "SimFaults",
     "SimPadForces",
