@@ -32,9 +32,13 @@ class ClipSkill:
         self.inputs = inputs
         self.link = link
 
-    async def insert(self, clip: Clip, opening_d_m: float, grasp_before_m: float) -> F64Array:
+    async def insert(
+        self, clip: Clip, opening_d_m: float, grasp_before_m: float, missed: int = 0
+    ) -> F64Array:
         """From the grasp `grasp_before_m` before `clip`, fingers closed firmly, press the
-        stretch ahead into it; the clipping heading x_E (3,)."""
+        stretch ahead into it; the clipping heading x_E (3,). After `missed` insertions
+        into it missed, the zig-zag reaches (1 + missed)·`sweep_m` across: the clip is not
+        where the narrower one looked."""
         s = self.s
         tcp = await self.inputs.tcp()
         x_axis = clipping_x_axis(clip, tcp)
@@ -42,7 +46,7 @@ class ClipSkill:
             approach_height_m=s.approach_height_m,
             press_depth_m=s.press_depth_m,
             grasp_before_m=grasp_before_m,
-            sweep_m=s.sweep_m,
+            sweep_m=s.sweep_m * (1 + missed),
             sweep_passes=s.sweep_passes,
             sweep_bias_m=s.sweep_bias_m,
         )

@@ -4,8 +4,7 @@
 simulated cell builds that clip (its solid, its capture point, where it then holds the hose)
 at the scene's position plus the offset; every other service keeps the scene's position.
 Only intermediate clips move (the end clips hold the hose's ends from the start), each by at
-most its own radius r_i, so the moved clip still overlaps the enclosing cylinder the planner
-keeps clear (docs/faults.md).
+most `MAX_OFFSET_M`: a misplaced clip, not one in another place (docs/faults.md).
 """
 
 from __future__ import annotations
@@ -17,6 +16,9 @@ from shared.errors import ConfigError, SceneError
 from shared.scene import Scene, parse_scene
 
 SETTING = "SIM_CELL_CLIP_OFFSETS_M"
+MAX_OFFSET_M = 0.05
+"""The longest offset: past the 3 cm the recovery tests sweep to; a clip moved farther than
+a few of its radii is in another place, which is a different scene, not a fault."""
 
 
 def offset_clips(scene: Scene, offsets_m: Mapping[int, Sequence[float]]) -> Scene:
@@ -37,11 +39,10 @@ def offset_clips(scene: Scene, offsets_m: Mapping[int, Sequence[float]]) -> Scen
         if len(offset) != 3 or not all(math.isfinite(x) for x in offset):
             raise ConfigError(f"{name}: the offset must be 3 finite numbers (m), got {offset}")
         size = math.hypot(*offset)
-        radius = scene.clips[index].radius_m
-        if size > radius:
+        if size > MAX_OFFSET_M:
             raise ConfigError(
-                f"{name}: the offset is {size * 1000:.1f} mm long, more than the clip's "
-                f"radius {radius * 1000:.1f} mm"
+                f"{name}: the offset is {size * 1000:.1f} mm long, more than the "
+                f"{MAX_OFFSET_M * 1000:.0f} mm a clip may be misplaced by"
             )
         clips[index]["position_m"] = tuple(
             p + d for p, d in zip(scene.clips[index].position_m, offset, strict=True)

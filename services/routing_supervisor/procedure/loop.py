@@ -284,7 +284,8 @@ class Procedure:
         await self.link.gripper(0.0, self.s.grasp_force_n)  # close fully: the force limit grips
         self.machine.goto(S.CLIPPING, f"clip {clip_index + 1}")
         r.expected_clip = clip_index
-        x_axis = await self.skill.insert(clip, r.opening_d_m, self.act.grasp_before_m(r))
+        missed = r.recoveries.used(RecoveryKind.MISSED_INSERTION, clip_index)
+        x_axis = await self.skill.insert(clip, r.opening_d_m, self.act.grasp_before_m(r), missed)
         self.machine.goto(S.REOPENING)
         # Let go as wide as the gripper opens, then over the clip to past it, down on the
         # cable and close to D (docs/routing-supervisor.md, reopening).

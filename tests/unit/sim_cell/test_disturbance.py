@@ -159,7 +159,7 @@ def test_a_clip_built_with_an_offset_sits_and_captures_at_the_scene_position_plu
         ({0: (0.01, 0.0, 0.0)}, r"\[0\]: clip 0 is not an intermediate clip"),
         ({2: (0.01, 0.0, 0.0)}, r"\[2\]: clip 2 is not an intermediate clip"),
         ({5: (0.01, 0.0, 0.0)}, r"\[5\]: clip 5 is not an intermediate clip"),
-        ({1: (0.0, 0.02, 0.0)}, r"\[1\]: the offset is 20.0 mm long, more than .* 15.0 mm"),
+        ({1: (0.0, 0.06, 0.0)}, r"\[1\]: the offset is 60.0 mm long, more than the 50 mm"),
         ({1: (float("nan"), 0.0, 0.0)}, r"\[1\]: the offset must be 3 finite numbers"),
         ({1: (0.0, 0.0, 0.0, 0.0)}, r"\[1\]: the offset must be 3 finite numbers"),
     ],
