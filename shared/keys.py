@@ -42,6 +42,7 @@ from shared.messages import (
     Empty,
     GripperCommand,
     Health,
+    MotionKeepAlive,
     MotionOutcome,
     MotionRequest,
     PlanRequest,
@@ -115,6 +116,8 @@ def _heartbeat(service: str) -> TopicSpec:
 
 # The supervisor's heartbeat is the robot gateway's deadman input (its heartbeat_period_s).
 _HEARTBEAT_HZ = {ROUTING_SUPERVISOR: 50.0}
+# The motion keep-alive, the gateway's other deadman input (1 / its keepalive_period_s).
+_KEEPALIVE_HZ = 50.0
 
 
 TOPICS: tuple[TopicSpec, ...] = (
@@ -237,6 +240,16 @@ TOPICS: tuple[TopicSpec, ...] = (
         ROUTING_SUPERVISOR,
         Delivery.EVERY,
         "the scene of the route, once at its start",
+    ),
+    TopicSpec(
+        "routing.keepalive",
+        ROUTING_SUPERVISOR,
+        "keepalive",
+        MotionKeepAlive,
+        ROUTING_SUPERVISOR,
+        Delivery.LATEST,
+        f"the running motion's keep-alive, {_KEEPALIVE_HZ:g} Hz from the coroutine awaiting it",
+        rate_hz=_KEEPALIVE_HZ,
     ),
     TopicSpec(
         "shape.request.in",

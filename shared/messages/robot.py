@@ -66,6 +66,15 @@ class MotionRequest(Message):
         return self
 
 
+class MotionKeepAlive(Message):
+    """The supervisor still attends to motion `motion_id`: sent by the very coroutine that
+    awaits that motion's outcome, every `keepalive_period_s` while it runs (`seq` counts them
+    per publisher). The robot gateway stops the motion when none has come for `deadman_s`.
+    """
+
+    motion_id: int = Field(ge=0)
+
+
 class CommandStatus(StrEnum):
     """How a motion or gripper command ended."""
 
@@ -148,6 +157,7 @@ __all__ = [
     "CollisionEvent",
     "CommandStatus",
     "GripperCommand",
+    "MotionKeepAlive",
     "MotionOutcome",
     "MotionRequest",
     "MotionStatus",

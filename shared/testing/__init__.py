@@ -17,6 +17,7 @@ from shared.messages import (
     Health,
     LocalShapeEstimate,
     Message,
+    MotionKeepAlive,
     MotionOutcome,
     MotionRequest,
     PlanRequest,
@@ -106,6 +107,7 @@ def example_messages(rng: np.random.Generator) -> list[Message]:
             data_stamp_ns=99,
             tactile_seq=12,
         ),
+        MotionKeepAlive(motion_id=4),
         MotionOutcome(
             command_id=4,
             kind="motion",

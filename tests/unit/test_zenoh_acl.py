@@ -61,6 +61,11 @@ def test_only_the_supervisor_may_command_motion_and_gripper() -> None:
         assert allowed == [keys.ROUTING_SUPERVISOR]
 
 
+def test_only_the_supervisor_may_keep_a_motion_going() -> None:
+    key = keys.topic("routing.keepalive").key("c1")
+    assert [u for u in users() if key in grants("c1", u).put] == [keys.ROUTING_SUPERVISOR]
+
+
 def test_operator_and_supervisor_may_stop() -> None:
     key = keys.topic("robot.cmd.stop").key("c1")
     allowed = {u for u in users() if key in grants("c1", u).put}
