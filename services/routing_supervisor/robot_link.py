@@ -1,8 +1,9 @@
 """The supervisor's side of the robot gateway's command protocol.
 
 Motion and gripper commands, each awaited to its final `MotionOutcome`; the guard that
-stops a motion the moment an input goes stale; resuming a held motion; halting; and the
-abort a watcher asks for, which ends the route's task and lets no further command out.
+stops a motion the moment an input goes stale; the keep-alive of the running motion;
+resuming a held motion; halting; and the abort a watcher asks for, which ends the route's
+task and lets no further command out.
 """
 
 from __future__ import annotations
@@ -20,9 +21,11 @@ from services.routing_supervisor.waypoints import densify
 from shared import keys
 from shared.abort_reasons import AbortReason
 from shared.arrays import F64Array
+from shared.bus_protocol import Bus
 from shared.messages import (
     CommandStatus,
     GripperCommand,
+    MotionKeepAlive,
     MotionOutcome,
     MotionRequest,
     OutcomeCause,
@@ -59,6 +62,32 @@ _TRACE_EVERY = 5
 """Every this many robot states of the executed path go into the summary."""
 
 
+class KeepAlive:
+    """The keep-alive of one motion: a `MotionKeepAlive` naming it every `period_s`.
+
+    Sent by the coroutine that awaits the motion (`RobotLink.command`, between its waits),
+    never by a task of its own: a task beside it would go on while that coroutine hangs,
+    as the heartbeat does (docs/robot-gateway.md).
+    """
+
+    def __init__(self, bus: Bus, key: str, motion_id: int, period_s: float, now_s: float) -> None:
+        self._bus = bus
+        self._key = key
+        self.motion_id = motion_id
+        self.period_s = period_s
+        self._due_s = now_s
+
+    def beat(self, now_s: float) -> float:
+        """Send the keep-alive if it is due at `now_s` (monotonic s); the seconds until the
+        next one is due."""
+        if now_s >= self._due_s:
+            self._bus.publish(self._key, MotionKeepAlive(motion_id=self.motion_id), reliable=False)
+            self._due_s += self.period_s
+            if self._due_s <= now_s:  # woken late: the next one a period on, not a burst
+                self._due_s = now_s + self.period_s
+        return self._due_s - now_s
+
+
 class RobotLink:
     """Commands to the robot gateway, the executed path, and the abort of the route task."""
 
@@ -76,7 +105,12 @@ class RobotLink:
         )
         self.keys = {
             name: keys.topic(name).key(cell)
-            for name in ("robot.cmd.motion", "robot.cmd.gripper", "robot.cmd.stop")
+            for name in (
+                "robot.cmd.motion",
+                "robot.cmd.gripper",
+                "robot.cmd.stop",
+                "routing.keepalive",
+            )
         }
         self.task: asyncio.Task[RouteSummary] | None = None  # the route running
         self.pending_abort: Abort | None = None
@@ -161,24 +195,37 @@ class RobotLink:
         """Send a command and wait for its final outcome.
 
         Nothing is sent once a watcher has aborted the route, and an abort that lands while
-        the outcome is awaited ends the command with that abort.
+        the outcome is awaited ends the command with that abort. While a motion's outcome is
+        awaited, this loop guards it and sends its keep-alive once the guard lets it go.
         """
         self.raise_pending_abort()
         key = self.keys["robot.cmd.motion" if kind == "motion" else "robot.cmd.gripper"]
         self.ctx.bus.publish(key, msg)
         command_id = msg.motion_id if isinstance(msg, MotionRequest) else msg.command_id
         deadline = self.inputs.now() + timeout_s
+        alive = None
+        if kind == "motion":
+            alive = KeepAlive(
+                self.ctx.bus,
+                self.keys["routing.keepalive"],
+                command_id,
+                self.s.keepalive_period_s,
+                self.inputs.now(),
+            )
         while True:
-            left = deadline - self.inputs.now()
+            now = self.inputs.now()
+            left = deadline - now
             if left <= 0:
                 self.halt(f"{kind} {command_id} timed out")
                 raise Abort(AbortReason.MOTION_FAILED, f"{kind} {command_id}: no outcome")
-            if kind == "motion":
+            wait_s = min(left, self.s.guard_period_s)
+            if alive is not None:
                 self.guard_motion(command_id)
+                wait_s = min(wait_s, alive.beat(now))
             try:
                 # asyncio.timeout, not wait_for: on Python 3.11 wait_for drops a cancellation
                 # that arrives in the turn of the loop its result does.
-                async with asyncio.timeout(min(left, self.s.guard_period_s)):
+                async with asyncio.timeout(wait_s):
                     out = await self.outcomes.recv()
             except TimeoutError:
                 continue

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import ClassVar
 
-from pydantic import Field
+from pydantic import Field, ValidationInfo, field_validator
 from pydantic_settings import SettingsConfigDict
 
 from services.routing_supervisor.clipping import GRASP_CLEARANCE_M
@@ -38,6 +38,18 @@ class Settings(ServiceSettings):
     )
     guard_period_s: float = Field(
         0.02, gt=0, description="while moving, check inputs and services this often"
+    )
+    deadman_s: float = Field(
+        0.1,
+        gt=0,
+        description="the robot gateway's deadman_s: set both at once as the settings file's "
+        "top-level deadman_s (or CABLEROUTE_DEADMAN_S)",
+    )
+    keepalive_period_s: float = Field(
+        0.02,
+        gt=0,
+        le=0.05,
+        description="while a motion runs, send its keep-alive this often (at least 20 Hz)",
     )
     resume_tolerance_m: float = Field(
         0.01,
@@ -116,3 +128,15 @@ class Settings(ServiceSettings):
     )
     clipping_speed_m_s: float = Field(0.05, gt=0)
     approach_speed_m_s: float = Field(0.1, gt=0)
+
+    @field_validator("keepalive_period_s")
+    @classmethod
+    def _keepalive_under_deadman(cls, period_s: float, info: ValidationInfo) -> float:
+        # Two periods under the deadman: one keep-alive lost never stops a motion.
+        deadman_s = info.data.get("deadman_s")
+        if deadman_s is not None and 2 * period_s >= deadman_s:
+            raise ValueError(
+                f"{period_s:g} s must be under half the robot gateway's deadman_s "
+                f"({deadman_s:g} s), so that one lost keep-alive does not stop a motion"
+            )
+        return period_s
