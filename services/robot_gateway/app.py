@@ -25,6 +25,7 @@ from shared.messages import (
     GripperCommand,
     Health,
     Message,
+    MotionKeepAlive,
     MotionRequest,
     MotionStatus,
     OutcomeCause,
@@ -92,7 +93,10 @@ async def run_gateway(ctx: ServiceContext, driver: RobotDriver) -> None:
     beat = bus.subscribe(
         keys.heartbeat(keys.ROUTING_SUPERVISOR).key(cell), Health, latest_only=True
     )
-    gw = Gateway(ctx, driver, settings, beat)
+    alive = bus.subscribe(
+        keys.topic("routing.keepalive").key(cell), MotionKeepAlive, latest_only=True
+    )
+    gw = Gateway(ctx, driver, settings, beat, alive)
     try:
         await driver.open()
     except DriverError as exc:
@@ -103,6 +107,7 @@ async def run_gateway(ctx: ServiceContext, driver: RobotDriver) -> None:
         async with asyncio.TaskGroup() as tg:
             tg.create_task(_samples(gw))
             tg.create_task(gw.watch_deadman())
+            tg.create_task(gw.watch_keepalives())
             tg.create_task(_each(motions, gw.on_motion))
             tg.create_task(_each(grippers, gw.on_gripper))
             tg.create_task(_each(stops, gw.on_stop))

@@ -1,8 +1,10 @@
 """The robot gateway's state and decisions: it executes motion and gripper commands after
 checking them against its own limits, and stops the robot on its own when:
 - an operator stop arrives (`robot_gateway/cmd/stop`);
-- the supervisor's heartbeat is `deadman_s` old while moving (deadman): checked at each
-  sample and, on a timer of its own, at the instant the newest heartbeat turns that old;
+- the supervisor's heartbeat is `deadman_s` old while moving (deadman), or no keep-alive
+  naming the running motion has come for `deadman_s` since it started or since the last
+  one (the motion's deadman): checked at each sample and, on a timer of its own, at the
+  instant either turns that old (docs/robot-gateway.md);
 - the measured TCP leaves the planned path by more than `max_deviation_m`;
 - the driver reports a fault (refusing every command until the controller reports the
   fault cleared).
@@ -33,6 +35,7 @@ from shared.messages import (
     CommandStatus,
     GripperCommand,
     Health,
+    MotionKeepAlive,
     MotionRequest,
     MotionStatus,
     OutcomeCause,
@@ -51,6 +54,7 @@ class Gateway:
     driver: RobotDriver
     settings: Settings
     supervisor_heartbeat: Subscription[Health]
+    motion_keepalive: Subscription[MotionKeepAlive]  # latest only
     limits: Limits = field(init=False)
     reports: Reports = field(init=False)
     sample: RobotSample | None = None
@@ -168,23 +172,49 @@ class Gateway:
         last_s = self.supervisor_heartbeat.last_received_monotonic
         return -math.inf if last_s is None else last_s + self.settings.deadman_s
 
+    def _keepalive_expires_s(self) -> float:
+        """When the running motion's newest keep-alive (or its start) turns `deadman_s` old
+        (monotonic s; inf while no motion runs)."""
+        return math.inf if self.motion is None else self.motion.alive_s + self.settings.deadman_s
+
+    def _take_keepalive(self, msg: MotionKeepAlive | None) -> None:
+        """Hand a keep-alive just received, if it names the running motion, to it."""
+        received_s = self.motion_keepalive.last_received_monotonic
+        if msg is None or received_s is None or self.motion is None:
+            return
+        if msg.motion_id == self.motion.motion_id:
+            self.motion.keep_alive(msg.seq, msg.stamp_ns, received_s)
+
+    async def watch_keepalives(self) -> None:
+        """Take each keep-alive as it comes (`check_deadman` takes one not yet taken)."""
+        while True:
+            self._take_keepalive(await self.motion_keepalive.recv())
+
     async def check_deadman(self, now_s: float) -> bool:
-        """Stop a running motion if the supervisor's heartbeat is `deadman_s` old; True if
-        it did."""
-        if self.motion is None or now_s < self._deadman_expires_s():
+        """Stop a running motion if the supervisor's heartbeat is `deadman_s` old, or the
+        motion's newest keep-alive is; True if it did."""
+        if self.motion is None:
             return False
-        beat_s = self.supervisor_heartbeat.age_s(now_s)
-        why = f"deadman: supervisor silent for {beat_s:.3f} s"
+        self._take_keepalive(self.motion_keepalive.try_recv())
+        if now_s >= self._deadman_expires_s():
+            beat_s = self.supervisor_heartbeat.age_s(now_s)
+            why = f"deadman: supervisor silent for {beat_s:.3f} s"
+        elif now_s >= self._keepalive_expires_s():
+            m = self.motion
+            why = f"deadman: no keep-alive for motion {m.motion_id} for {now_s - m.alive_s:.3f} s"
+        else:
+            return False
         await self.stop_motion(OutcomeCause.DEADMAN, why)
         return True
 
     async def watch_deadman(self) -> None:
-        """Check the deadman when the newest heartbeat turns `deadman_s` old (every
-        `deadman_s` while it is stale), so a stop never waits for the next sample."""
+        """Check both deadmen when the newest heartbeat or keep-alive turns `deadman_s` old
+        (every `deadman_s` while the heartbeat is stale), so a stop never waits for the next
+        sample. A motion that starts meanwhile is due no earlier than this wake-up."""
         while True:
             now_s = self.ctx.clock.monotonic()
             await self.check_deadman(now_s)
-            expires_s = self._deadman_expires_s()
+            expires_s = min(self._deadman_expires_s(), self._keepalive_expires_s())
             stale = expires_s <= now_s
             await self.ctx.clock.sleep_until(
                 now_s + self.settings.deadman_s if stale else expires_s
@@ -218,6 +248,7 @@ class Gateway:
             np.vstack([sample.tcp_position_m[None, :], req.positions_m]),
             np.asarray(req.positions_m[-1]),
             now,
+            req.stamp_ns,
         )
         self.status = MotionStatus.MOVING
         await self.driver.follow(

@@ -27,7 +27,10 @@ class Settings(ServiceSettings):
     max_start_offset_m: float = Field(0.02, gt=0, description="path start vs TCP")
     max_data_age_s: float = Field(1.0, gt=0, description="refuse motions planned on older data")
     deadman_s: float = Field(
-        0.1, gt=0, description="stop when the supervisor's heartbeat is older while moving"
+        0.1,
+        gt=0,
+        description="stop a motion when the supervisor's heartbeat or the motion's "
+        "keep-alive is older",
     )
     sample_timeout_s: float = Field(
         0.15, gt=0, description="driver silent this long → stop and report stale state"

@@ -4,12 +4,13 @@ A motion is done when the robot has moved and stopped again, or when it stopped 
 `AT_GOAL_M` of its last goal; it failed to start when it is neither after
 `start_timeout_s`. A gripper command is done when the opening is within `tolerance_m` of
 its target, blocked (the force limit holds it) once the opening has changed by less than
-`STEADY_M` per sample for `settle_s`, and timed out after `timeout_s`.
+`STEADY_M` per sample for `settle_s`, and timed out after `timeout_s`. A motion's newest
+keep-alive is the latest one naming it, in order and sent after its request was.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
@@ -41,15 +42,32 @@ class GripperVerdict(Enum):
 @dataclass
 class MotionTrack:
     """A running motion: its path, (n + 1, 3) m from the TCP start through every goal,
-    its last goal (3,) m, when it started (monotonic s) and the TCP's travel so far (m)."""
+    its last goal (3,) m, when it started (monotonic s), the TCP's travel so far (m), and
+    when its newest keep-alive came (monotonic s; its start until one has)."""
 
     motion_id: int
     polyline_m: F64Array
     final_m: F64Array
     started_s: float
+    request_stamp_ns: int = 0  # when the request was sent (its sender's clock)
     seen_moving: bool = False
     travelled_m: float = 0.0
     last_m: F64Array | None = None
+    alive_s: float = field(init=False)
+    alive_seq: int = -1
+
+    def __post_init__(self) -> None:
+        self.alive_s = self.started_s
+
+    def keep_alive(self, seq: int, stamp_ns: int, received_s: float) -> bool:
+        """Take a keep-alive of this motion received at `received_s` (monotonic s), unless
+        it is out of order (`seq` not above the newest taken) or stale (stamped before the
+        request, on the same sender's clock); whether it was taken."""
+        if seq <= self.alive_seq or stamp_ns < self.request_stamp_ns:
+            return False
+        self.alive_seq = seq
+        self.alive_s = max(self.alive_s, received_s)
+        return True
 
     def advance(self, position_m: F64Array) -> float:
         """Add the step to `position_m` (3,) m to the travel; its distance to the path (m)."""

@@ -14,7 +14,7 @@ class OutcomeCause(StrEnum):
     COMPLETED = "completed"
     FORCE_LIMIT = "force_limit"  # gripper: stopped by the force limit (completed)
     STOP_COMMAND = "stop_command"  # a StopCommand, from `MotionOutcome.stopped_by`
-    DEADMAN = "deadman"  # the supervisor's heartbeat went silent while moving
+    DEADMAN = "deadman"  # the supervisor's heartbeat or the motion's keep-alive went silent
     OFF_PATH = "off_path"  # the TCP left the planned path by more than max_deviation_m
     NOT_STARTED = "not_started"  # the robot did not start moving in time
     STALE_STATE = "stale_state"  # no fresh robot state: the driver fell silent

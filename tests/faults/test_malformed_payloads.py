@@ -46,6 +46,7 @@ LISTENERS: dict[str, tuple[str, ...]] = {
     "robot.cmd.gripper": (keys.ROBOT_GATEWAY,),
     "robot.cmd.stop": (keys.ROBOT_GATEWAY, keys.ROUTING_SUPERVISOR),
     "routing_supervisor.heartbeat": (keys.ROBOT_GATEWAY,),
+    "routing.keepalive": (keys.ROBOT_GATEWAY,),
     "sim.robot": (keys.ROBOT_GATEWAY,),
     "sim.pads": (keys.TACTILE_GATEWAY,),
     "sim.cmd": (keys.SIM_CELL,),

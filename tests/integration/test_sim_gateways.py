@@ -23,6 +23,7 @@ from shared.deployment.launcher import Launcher, running_cell
 from shared.messages import (
     CommandStatus,
     Health,
+    MotionKeepAlive,
     MotionOutcome,
     MotionRequest,
     RobotState,
@@ -37,14 +38,17 @@ CELL = "simgw"
 
 
 async def _heartbeat(bus: ZenohBus, stop: asyncio.Event) -> None:
-    """Stand in for the supervisor's heartbeat, which the robot gateway's deadman needs."""
+    """Stand in for the supervisor's heartbeat and motion 1's keep-alive, which the robot
+    gateway's deadmen need."""
     key = keys.heartbeat(keys.ROUTING_SUPERVISOR).key(CELL)
+    alive_key = keys.topic("routing.keepalive").key(CELL)
     while not stop.is_set():
         bus.publish(
             key,
             Health(service="test", pid=0, state="ready", healthy=True, uptime_s=0.0),
             reliable=False,
         )
+        bus.publish(alive_key, MotionKeepAlive(motion_id=1), reliable=False)
         try:
             await asyncio.wait_for(stop.wait(), 0.02)
         except TimeoutError:

@@ -5,116 +5,14 @@ from __future__ import annotations
 
 import asyncio
 
-import numpy as np
 import pytest
 
-from services.robot_gateway.drivers.base import PathCommand, RobotSample
+from services.robot_gateway.drivers.base import RobotSample
 from services.robot_gateway.gateway import Gateway
-from services.robot_gateway.settings import Settings
-from shared import keys
-from shared.bus_endpoints import Subscription
-from shared.messages import (
-    CommandStatus,
-    Health,
-    MotionOutcome,
-    MotionRequest,
-    OutcomeCause,
-    StopCommand,
-)
-from shared.runtime import ServiceContext
-from shared.testing.fake_clock import FakeClock
-from shared.testing.memory_bus import InMemoryBus
+from shared.messages import CommandStatus, OutcomeCause, StopCommand
 
-CELL = "t"
-BEAT_KEY = keys.heartbeat(keys.ROUTING_SUPERVISOR).key(CELL)
-
-
-class _Driver:
-    """Records commands; yields the samples the test queues."""
-
-    def __init__(self) -> None:
-        self.calls: list[str] = []
-        self.samples: asyncio.Queue[RobotSample] = asyncio.Queue()
-
-    async def open(self) -> None:
-        self.calls.append("open")
-
-    async def close(self) -> None:
-        self.calls.append("close")
-
-    async def next_sample(self) -> RobotSample:
-        return await self.samples.get()
-
-    async def follow(self, path: PathCommand) -> None:
-        self.calls.append(f"follow {path.motion_id}")
-
-    async def halt(self) -> None:
-        self.calls.append("halt")
-
-    async def set_gripper(self, opening_m: float, max_force_n: float) -> None:
-        self.calls.append("gripper")
-
-
-class _Cell:
-    """The gateway on an in-memory bus and a fake clock, with its outcomes gathered."""
-
-    def __init__(self) -> None:
-        self.clock = FakeClock()
-        self.bus = InMemoryBus(self.clock)
-        self.driver = _Driver()
-        settings = Settings(cell=CELL)
-        ctx = ServiceContext("robot_gateway", settings, self.bus, self.clock, 0.0)
-        beat = self.bus.subscribe(BEAT_KEY, Health, latest_only=True)
-        self.gw = Gateway(ctx, self.driver, settings, beat)
-        self._outcomes: Subscription[MotionOutcome] = self.bus.subscribe(
-            keys.topic("robot.outcome").key(CELL), MotionOutcome, latest_only=False
-        )
-        self.sent: list[MotionOutcome] = []
-
-    async def beat(self) -> None:
-        """The supervisor's heartbeat, received now."""
-        health = Health(
-            service="routing_supervisor", pid=1, state="ready", healthy=True, uptime_s=1
-        )
-        self.bus.peer().publish(BEAT_KEY, health)
-        await self.bus.settled()
-
-    async def advance_to(self, now_s: float) -> None:
-        """Move the clock to `now_s` and let the woken tasks run."""
-        self.clock.advance_to(now_s)
-        await self.bus.settled()
-
-    async def outcomes(self) -> list[tuple[int, CommandStatus, OutcomeCause]]:
-        """(command_id, status, cause) of every outcome published so far."""
-        await self.bus.settled()
-        while (m := self._outcomes.try_recv()) is not None:
-            self.sent.append(m)
-        return [(m.command_id, m.status, m.cause) for m in self.sent]
-
-
-async def _gateway() -> tuple[Gateway, _Cell, _Driver]:
-    cell = _Cell()
-    gw = cell.gw
-    await cell.beat()
-    gw.sample = RobotSample(
-        stamp_ns=cell.clock.time_ns(),
-        tcp_position_m=np.array([0.4, 0.0, 0.1]),
-        tcp_orientation_wxyz=np.array([1.0, 0.0, 0.0, 0.0]),
-        gripper_opening_m=0.01,
-        moving=False,
-    )
-    gw.sample_s = cell.clock.monotonic()
-    return gw, cell, cell.driver
-
-
-def _motion(motion_id: int, cell: _Cell) -> MotionRequest:
-    return MotionRequest(
-        motion_id=motion_id,
-        positions_m=np.array([[0.405, 0.0, 0.1], [0.41, 0.0, 0.1]]),
-        orientations_wxyz=np.array([[1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]]),
-        speed_limit_m_s=0.05,
-        data_stamp_ns=cell.clock.time_ns(),
-    )
+from .gateway_cell import gateway as _gateway
+from .gateway_cell import motion as _motion
 
 
 async def test_a_stop_for_the_running_motion_stops_it() -> None:
@@ -179,11 +77,16 @@ async def test_a_newer_heartbeat_moves_the_deadman_on() -> None:
     try:
         await cell.advance_to(t0 + 0.06)
         await cell.beat()
+        await cell.keep_alive(8)
         await cell.advance_to(t0 + 0.1)
+        await cell.advance_to(t0 + 0.12)
+        await cell.keep_alive(8)  # the motion's own deadman is due at t0 + 0.22 s
         await cell.advance_to(t0 + 0.1599)
         assert driver.calls == ["follow 8"]
         await cell.advance_to(t0 + 0.16)
         assert driver.calls == ["follow 8", "halt"]
+        await cell.outcomes()
+        assert cell.sent[-1].reason == "deadman: supervisor silent for 0.100 s"
     finally:
         watch.cancel()
 
