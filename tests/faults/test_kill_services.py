@@ -10,7 +10,7 @@ How each loss is noticed (the detection time):
 - recorder, tactile gateway, shape estimator, field planner: their liveliness token goes
   at once (the router sees the connection close); the supervisor's motion guard looks
   every 20 ms and stops the robot: ≤ 50 ms;
-- routing supervisor: the robot gateway's deadman (heartbeat older than 100 ms);
+- routing supervisor: the robot gateway's deadmen (heartbeat or keep-alive older than 100 ms);
 - robot gateway: the simulated controller's command-link timeout, 250 ms (EGM's);
 - sim cell: the simulated robot dies with it (stopped at once); the robot gateway reports
   a running motion stopped once its driver has been silent for 150 ms, and the supervisor
@@ -61,7 +61,7 @@ DETECTION_S = {
     keys.TACTILE_GATEWAY: 0.05,
     keys.SHAPE_ESTIMATOR: 0.05,
     keys.FIELD_PLANNER: 0.05,
-    # the deadman counts from the newest heartbeat, which came before the kill
+    # the deadmen count from the newest heartbeat and keep-alive, which came before the kill
     keys.ROUTING_SUPERVISOR: 0.1,
     keys.ROBOT_GATEWAY: 0.25,
     keys.SIM_CELL: 0.0,

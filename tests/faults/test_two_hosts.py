@@ -72,11 +72,11 @@ PLANNING_IP = "10.77.0.1"
 ROBOT_IP = "10.77.0.2"
 PORT = 7447
 # The robot stops within STOP_BOUND_S of the cut: the gateway halts it the moment the newest
-# heartbeat (which crossed before the cut) turns DEADMAN_S old; the simulated controller
-# applies a halt at the end of the cycle it comes in and reports it in that cycle's state;
-# the robot host adds its own delays (the deadman's wake-up, the halt's hop through its
-# router), allowed one cycle. The heartbeat period is no term: the last heartbeat crosses
-# 0 to 20 ms before the cut, which only makes the stop come earlier.
+# heartbeat or motion keep-alive (which crossed before the cut) turns DEADMAN_S old; the
+# simulated controller applies a halt at the end of the cycle it comes in and reports it in
+# that cycle's state; the robot host adds its own delays (the deadman's wake-up, the halt's
+# hop through its router), allowed one cycle. Their period is no term: the last of each
+# crosses 0 to 20 ms before the cut, which only makes the stop come earlier.
 DEADMAN_S = 0.1  # the robot gateway's deadman_s (its default, set here explicitly)
 CYCLE_S = 0.004  # the simulated controller's cycle (sim/robot at 250 Hz, its default)
 HOST_LATENCY_S = CYCLE_S
