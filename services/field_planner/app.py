@@ -35,6 +35,7 @@ def plan(req: PlanRequest) -> tuple[Planned, float]:
             req.field,
             req.gripper,
             approached=approached,
+            escape=req.escape,
         )
     except ValueError as exc:
         raise RequestError(ErrorCode.INVALID_REQUEST, str(exc)) from None
@@ -57,6 +58,7 @@ def to_message(req: PlanRequest, planned: Planned, plan_ms: float) -> PlanResult
         ascending=planned.ascending,
         plan_ms=plan_ms,
         clearance_m=planned.clearance_m if math.isfinite(planned.clearance_m) else None,
+        escape_steps=planned.escape_steps,
     )
 
 

@@ -56,3 +56,14 @@ def min_gap_m(
     """The smallest body-to-solid gap along the points (+∞ with nothing in reach)."""
     gaps = gaps_m(points_m, obstructions, gripper, lean)
     return float(gaps.min()) if gaps.size else float("inf")
+
+
+def keeps_clear(gaps_along_m: F64Array, gaps_at_start_m: F64Array) -> bool:
+    """Does every body keep a gap to each solid h of at least min(0, its gap at the start)
+    along a path? gaps_along_m (n, M) and gaps_at_start_m (M,) from `gaps_m`. Out of a
+    solid the gripper stays out; from inside one (right after clipping, say) it may only
+    come out."""
+    along = np.asarray(gaps_along_m, dtype=np.float64)
+    if along.size == 0:
+        return True
+    return bool(np.all(along.min(axis=0) >= np.minimum(0.0, gaps_at_start_m)))

@@ -93,14 +93,19 @@ class PotentialField:
         return (1.0 if self.ascending else -1.0) * self.gradient(points_m)
 
     def uphill_at(
-        self, x_m: float, y_m: float, candidates: list[int] | None = None
+        self,
+        x_m: float,
+        y_m: float,
+        candidates: list[int] | None = None,
+        senses: dict[int, float] | None = None,
     ) -> tuple[float, float]:
         """`uphill` at one point from the scalar gradients (the planner's inner loop).
 
-        `candidates`: bump indices that include every bump within d_h (`Bumps.gradient_at`).
+        `candidates`: bump indices that include every bump within d_h; `senses`: the bumps
+        turned by the vortex (`Bumps.gradient_at`).
         """
         ax, ay = self.attractive.gradient_at(x_m, y_m)
-        rx, ry = self.bumps.gradient_at(x_m, y_m, candidates)
+        rx, ry = self.bumps.gradient_at(x_m, y_m, candidates, senses)
         if self.attractive.z_ot_m > self.attractive.z_e_m:  # ascending: +∇(A − ΣR)
             return ax - rx, ay - ry
         return -(ax + rx), -(ay + ry)

@@ -21,25 +21,31 @@ rolled by the TCP's or Q_G's roll.
 Which planner points are fitted: when O_T is reached, the points from p_E with the last one
 moved onto O_T (it is within the tolerance), so the path ends at the target; otherwise the
 points up to the one closest to O_T (an oscillation around a local minimum is not a path).
+
+With `escape` the planner turns the vortex on round the solids that trap it (`vortex.py`).
+The escaped plan is kept only when it reaches O_T and every body keeps clear of every solid
+along the fitted path (`clearance.keeps_clear`, from the gaps at p_E); otherwise the result
+is the plan without escape (its outcome not "reached"), with the vortex's steps counted.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from services.field_planner.clearance import min_gap_m
+from services.field_planner.clearance import gaps_m, keeps_clear, min_gap_m
 from services.field_planner.field import PotentialField, build_field
 from services.field_planner.path import FittedPath, fit_path, goal_orientation, goal_poses
-from services.field_planner.planner import PlanOutcome, default_patience, walk
+from services.field_planner.planner import PlanOutcome, Walk, default_patience, walk
 from services.field_planner.repulsive import Obstruction
 from services.field_planner.target import find_target, out_of_cores
 from shared import rotations
 from shared.arrays import F64Array
 from shared.curve import CableCurve
-from shared.footprint import Lean
+from shared.footprint import BodyStack, Lean
 from shared.gripper import GripperGeometry
 from shared.params import FieldParams
 from shared.scene import Clip, Scene
@@ -71,7 +77,9 @@ class PlanResult:
     "piecewise-cubic", "spline" or "point" (see `path.fit_path`), or "points" (the planner's
     own points, when the fit cut into a grown solid they kept out of); clearance_m: the smallest
     gap between the fingers and any solid along the fitted path (negative would mean a
-    collision; +∞ with nothing in reach).
+    collision; +∞ with nothing in reach); escape_steps: the planner's steps with the vortex
+    on (0 without escape or when none was needed): with outcome "reached" the path went
+    round a trap through them, otherwise the escape failed and the plan is the one without.
     """
 
     outcome: PlanOutcome
@@ -89,6 +97,7 @@ class PlanResult:
     path_fit: str
     clearance_m: float
     field: PotentialField = field(repr=False, compare=False)
+    escape_steps: int = 0
 
 
 def obstructions_of(scene: Scene, passive_clips: Sequence[int] = ()) -> tuple[Obstruction, ...]:
@@ -155,6 +164,7 @@ def plan_step(
     gripper: GripperGeometry,
     tcp_arc_m: float | None = None,
     approached: Sequence[Obstruction] = (),
+    escape: bool = False,
 ) -> PlanResult:
     """Plan one step of Δχ = lookahead_m from the TCP pose through the field P.
 
@@ -165,7 +175,8 @@ def plan_step(
     while O_T lies outside their repulsive region (horizontally farther than d_h). The
     grasp point before a clip lies inside that region, short of the clip's body, and the
     region's ring is a local minimum the planner stops in, short of it (Configuration I
-    with d_h ≥ 7 cm). Raises ValueError for non-finite input, a zero quaternion, Δχ ≤ 0, or
+    with d_h ≥ 7 cm). `escape` turns the vortex on where the planner makes no progress
+    (module docstring). Raises ValueError for non-finite input, a zero quaternion, Δχ ≤ 0, or
     a falloff d_h not larger than an obstruction's r plus the fingers' reach.
     """
     p_e = np.asarray(tcp_position_m, dtype=np.float64)
@@ -200,28 +211,20 @@ def plan_step(
     reachable = out_of_cores(target.target_m, p_e, obstructions, grown, lean)
     pf = build_field(p_e, reachable, obstructions, params, grown, x_e[:2], lean)
     o_t = pf.target_m
-    raw = walk(
-        pf,
-        o_t[:2],
-        params.step_m,
-        params.tolerance_m,
-        params.max_steps,
-        default_patience(params.step_m, max(params.falloff_m, pf.bumps.reach_m)),
-    )
-    xy = raw.points_xy_m
-    steps = np.column_stack([xy, pf.path_height(xy)])
-    steps[0, 2] = p_e[2]
-    if raw.outcome is PlanOutcome.REACHED:
-        to_fit = np.vstack([steps[:-1], o_t]) if len(steps) > 1 else np.vstack([steps, o_t])
-    else:
-        to_fit = steps[: raw.closest_index + 1]
-    fitted = fit_path(to_fit, max_deviation_m=params.step_m)
-    if min_gap_m(fitted.points_m, pf.obstructions, bodies, lean) < min(
-        0.0, min_gap_m(to_fit, pf.obstructions, bodies, lean)
+    patience = default_patience(params.step_m, max(params.falloff_m, pf.bumps.reach_m))
+    budget = (params.step_m, params.tolerance_m, params.max_steps, patience)
+    raw = walk(pf, o_t[:2], *budget, escape=escape)
+    steps, fitted = _fitted(raw, pf, params.step_m, bodies, lean)
+    gaps = gaps_m(fitted.points_m, pf.obstructions, bodies, lean)
+    if raw.escape_steps and (
+        raw.outcome is not PlanOutcome.REACHED
+        or not keeps_clear(gaps, gaps_m(p_e, pf.obstructions, bodies, lean)[0])
     ):
-        # The smooth fit (within a step of the points) cut into a grown solid the planner's
-        # own points kept out of: move through the points themselves.
-        fitted = FittedPath(np.asarray(to_fit, dtype=np.float64), "points")
+        steps_on = raw.escape_steps
+        raw = walk(pf, o_t[:2], *budget)
+        raw = Walk(raw.outcome, raw.points_xy_m, raw.stuck_at_xy_m, raw.closest_index, steps_on)
+        steps, fitted = _fitted(raw, pf, params.step_m, bodies, lean)
+        gaps = gaps_m(fitted.points_m, pf.obstructions, bodies, lean)
 
     blend = params.slerp_blend
     if blend is None:
@@ -245,6 +248,29 @@ def plan_step(
         n_steps=len(steps) - 1,
         global_at_curve_end=target.global_at_curve_end,
         path_fit=fitted.fit,
-        clearance_m=min_gap_m(fitted.points_m, pf.obstructions, bodies, lean),
+        clearance_m=float(gaps.min()) if gaps.size else math.inf,
         field=pf,
+        escape_steps=raw.escape_steps,
     )
+
+
+def _fitted(
+    raw: Walk, pf: PotentialField, step_m: float, bodies: BodyStack, lean: Lean
+) -> tuple[F64Array, FittedPath]:
+    """The walk's (k, 3) points (z from `path_height`) and the path fitted through them."""
+    xy = raw.points_xy_m
+    steps = np.column_stack([xy, pf.path_height(xy)])
+    steps[0, 2] = pf.tcp_position_m[2]
+    o_t = pf.target_m
+    if raw.outcome is PlanOutcome.REACHED:
+        to_fit = np.vstack([steps[:-1], o_t]) if len(steps) > 1 else np.vstack([steps, o_t])
+    else:
+        to_fit = steps[: raw.closest_index + 1]
+    fitted = fit_path(to_fit, max_deviation_m=step_m)
+    if min_gap_m(fitted.points_m, pf.obstructions, bodies, lean) < min(
+        0.0, min_gap_m(to_fit, pf.obstructions, bodies, lean)
+    ):
+        # The smooth fit (within a step of the points) cut into a grown solid the planner's
+        # own points kept out of: move through the points themselves.
+        fitted = FittedPath(np.asarray(to_fit, dtype=np.float64), "points")
+    return steps, fitted

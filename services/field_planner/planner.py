@@ -25,6 +25,14 @@ It always ends, in one of three ways:
       distance so far (a slow drift or a wide orbit);
   the outcome records where it happened;
 - MAX_STEPS: the step budget ran out while still making progress.
+
+With `escape` the walk does not end at its first no-progress detection: it switches the
+vortex on round the solids trapping the TCP (`vortex.py`) and keeps descending within the
+same budget of `max_steps` steps computed. Going on, it sets out again from the point
+closest to O_T (the oscillation at the trap is dropped from the path); the detection starts
+afresh (its memory of visited points is cleared when the vortex goes on, grows or goes
+off). No progress with the vortex on turns the solids trapping the TCP there too, and ends
+the walk when none is new. Without `escape` the walk is the one above, step for step.
 """
 
 from __future__ import annotations
@@ -36,6 +44,7 @@ from enum import StrEnum
 import numpy as np
 
 from services.field_planner.field import PotentialField
+from services.field_planner.vortex import Vortex
 from shared.arrays import F64Array
 
 
@@ -49,12 +58,14 @@ class PlanOutcome(StrEnum):
 
 @dataclass(frozen=True)
 class Walk:
-    """The planner's raw result: (k, 2) points from p_E, and where it got stuck, if it did."""
+    """The planner's raw result: (k, 2) points from p_E, and where it got stuck, if it did;
+    escape_steps of the steps were taken with the vortex on."""
 
     outcome: PlanOutcome
     points_xy_m: F64Array
     stuck_at_xy_m: F64Array | None
     closest_index: int
+    escape_steps: int = 0
 
 
 REFRESH = 8
@@ -73,60 +84,127 @@ def walk(
     tolerance_m: float,
     max_steps: int,
     patience: int,
+    escape: bool = False,
 ) -> Walk:
-    """Follow the field from field.tcp_position_m towards goal_xy_m (2,); always ends."""
+    """Follow the field from field.tcp_position_m towards goal_xy_m (2,); always ends.
+
+    `escape`: turn the vortex on where no progress is made (module docstring).
+    """
     if not (step_m > 0 and tolerance_m > 0 and max_steps >= 1 and patience >= 1):
         raise ValueError(
             f"need step_m > 0, tolerance_m > 0, max_steps >= 1, patience >= 1; got "
             f"{step_m}, {tolerance_m}, {max_steps}, {patience}"
         )
-    gx, gy = float(goal_xy_m[0]), float(goal_xy_m[1])
-    points = np.empty((max_steps + 1, 2))
-    x, y = float(field.tcp_position_m[0]), float(field.tcp_position_m[1])
-    points[0] = (x, y)
-    best = math.hypot(x - gx, y - gy)
-    reference = best
-    closest = 0
-    since_progress = 0
-    revisit = 0.25 * step_m
-    visited: dict[tuple[int, int], list[int]] = {_cell(x, y, revisit): [0]}
-    # Bumps that can act within the next REFRESH steps, re-found every REFRESH steps.
-    reach = field.bumps.reach_m + REFRESH * step_m
-    candidates: list[int] = []
-    if best <= tolerance_m:
-        return Walk(PlanOutcome.REACHED, points[:1].copy(), None, 0)
-    px, py = 0.0, 0.0  # the previous normalised direction
-    for k in range(1, max_steps + 1):
-        if (k - 1) % REFRESH == 0:
-            candidates = field.bumps.nearby(x, y, reach)
-        dx, dy = field.uphill_at(x, y, candidates)
-        norm = math.hypot(dx, dy)
-        if not (norm > 1e-12 and math.isfinite(norm)):
-            return _stuck(points[:k], x, y, closest)
-        dx, dy = dx / norm, dy / norm
-        sx, sy = dx, dy
-        if dx * px + dy * py < 0.0:  # overshot a valley floor: slide along it
-            sx, sy = dx + px, dy + py
-            slide = math.hypot(sx, sy)
-            sx, sy = (sx / slide, sy / slide) if slide > 1e-9 else (dx, dy)
-        px, py = dx, dy
-        x += step_m * sx
-        y += step_m * sy
-        points[k] = (x, y)
-        dist = math.hypot(x - gx, y - gy)
-        if dist <= tolerance_m:
-            return Walk(PlanOutcome.REACHED, points[: k + 1].copy(), None, k)
-        if dist < best:
-            best, closest = dist, k
-        if dist < reference - 0.5 * step_m:
-            reference, since_progress = dist, 0
-        else:
-            since_progress += 1
-        if _revisits(visited, points, x, y, k, revisit):
-            return _stuck(points[: k + 1], x, y, closest)
-        if since_progress >= patience:
-            return _stuck(points[: k + 1], x, y, closest)
-    return Walk(PlanOutcome.MAX_STEPS, points.copy(), None, closest)
+    goal = np.asarray(goal_xy_m, dtype=np.float64)
+    run = _Run(field, goal, step_m, tolerance_m, np.empty((max_steps + 1, 2)))
+    run.points[0] = field.tcp_position_m[:2]
+    run.best = math.hypot(run.points[0, 0] - goal[0], run.points[0, 1] - goal[1])
+    if run.best <= tolerance_m:
+        return Walk(PlanOutcome.REACHED, run.points[:1].copy(), None, 0)
+    vortex = Vortex(field, goal, step_m) if escape else None
+    turning: dict[int, float] | None = None  # the vortex's senses while it is on
+    taken = 0  # steps computed, the ones dropped by setting out again included
+    while True:
+        start = run.k
+        wait = patience if vortex is None or turning is None else max(patience, vortex.patience)
+        outcome = run.descend(max_steps - taken, vortex, turning, wait)
+        taken += run.k - start
+        if outcome is None:  # the vortex went off
+            turning = None
+            continue
+        steps_on = 0 if vortex is None else vortex.steps
+        k = run.k
+        if outcome is PlanOutcome.NO_PROGRESS:
+            if vortex is not None and vortex.engage(run.points, run.progressed, k, run.best):
+                if turning is None:  # on: set out from the closest point, not the oscillation
+                    run.k, run.px, run.py = run.closest, 0.0, 0.0
+                turning = vortex.turning
+                continue
+            stuck = run.points[k].copy()
+            return Walk(outcome, run.points[: k + 1].copy(), stuck, run.closest, steps_on)
+        return Walk(outcome, run.points[: k + 1].copy(), None, run.closest, steps_on)
+
+
+@dataclass
+class _Run:
+    """A walk in the making: its points (max_steps + 1, 2), the last one k, the previous
+    direction (px, py), the best distance to O_T and its step, the step that last made
+    progress."""
+
+    field: PotentialField
+    goal: F64Array
+    step_m: float
+    tolerance_m: float
+    points: F64Array
+    k: int = 0
+    px: float = 0.0
+    py: float = 0.0
+    best: float = math.inf
+    closest: int = 0
+    progressed: int = 0
+
+    def descend(
+        self,
+        budget: int,
+        vortex: Vortex | None,
+        turning: dict[int, float] | None,
+        patience: int,
+    ) -> PlanOutcome | None:
+        """Walk on from point k with the vortex turning `turning` (None: off) until O_T is
+        reached, no progress is detected (`patience` steps without), `budget` steps were
+        taken (MAX_STEPS), or (None) the vortex goes off; the detection starts afresh here."""
+        field, points, step_m = self.field, self.points, self.step_m
+        gx, gy = float(self.goal[0]), float(self.goal[1])
+        k, px, py, best, closest = self.k, self.px, self.py, self.best, self.closest
+        x, y = float(points[k, 0]), float(points[k, 1])
+        reference, since_progress, progressed = math.hypot(x - gx, y - gy), 0, k
+        revisit = 0.25 * step_m
+        visited: dict[tuple[int, int], list[int]] = {_cell(x, y, revisit): [k]}
+        # Bumps that can act within the next REFRESH steps, re-found every REFRESH steps.
+        reach = field.bumps.reach_m + REFRESH * step_m
+        candidates: list[int] = []
+        outcome: PlanOutcome | None = PlanOutcome.MAX_STEPS
+        for n in range(budget):
+            k += 1
+            if n % REFRESH == 0:
+                candidates = field.bumps.nearby(x, y, reach)
+            dx, dy = field.uphill_at(x, y, candidates, turning)
+            norm = math.hypot(dx, dy)
+            if not (norm > 1e-12 and math.isfinite(norm)):
+                k -= 1  # stuck where it stands
+                outcome = PlanOutcome.NO_PROGRESS
+                break
+            dx, dy = dx / norm, dy / norm
+            sx, sy = dx, dy
+            if dx * px + dy * py < 0.0:  # overshot a valley floor: slide along it
+                sx, sy = dx + px, dy + py
+                slide = math.hypot(sx, sy)
+                sx, sy = (sx / slide, sy / slide) if slide > 1e-9 else (dx, dy)
+            px, py = dx, dy
+            x, y = x + step_m * sx, y + step_m * sy
+            points[k] = (x, y)
+            dist = math.hypot(x - gx, y - gy)
+            if turning is not None and vortex is not None:
+                vortex.steps += 1
+                if dist > self.tolerance_m and vortex.released(x, y, dist, k):
+                    outcome = None
+            if dist <= self.tolerance_m:
+                outcome = PlanOutcome.REACHED
+                break
+            if dist < best:
+                best, closest = dist, k
+            if outcome is None:
+                break
+            if dist < reference - 0.5 * step_m:
+                reference, since_progress, progressed = dist, 0, k
+            else:
+                since_progress += 1
+            if _revisits(visited, points, x, y, k, revisit) or since_progress >= patience:
+                outcome = PlanOutcome.NO_PROGRESS
+                break
+        self.k, self.px, self.py = k, px, py
+        self.best, self.closest, self.progressed = best, closest, progressed
+        return outcome
 
 
 def _cell(x: float, y: float, size: float) -> tuple[int, int]:
@@ -157,7 +235,3 @@ def _revisits(
                         return True
     visited.setdefault((cx, cy), []).append(k)
     return False
-
-
-def _stuck(points: F64Array, x: float, y: float, closest: int) -> Walk:
-    return Walk(PlanOutcome.NO_PROGRESS, points.copy(), np.array([x, y]), closest)

@@ -220,13 +220,18 @@ class Bumps:
         return list(np.flatnonzero(dx * dx + dy * dy < radius_m**2).tolist())
 
     def gradient_at(
-        self, x_m: float, y_m: float, candidates: list[int] | None = None
+        self,
+        x_m: float,
+        y_m: float,
+        candidates: list[int] | None = None,
+        senses: dict[int, float] | None = None,
     ) -> tuple[float, float]:
         """∇ Σ_h R_h at one point, the same formulas as `gradient`, for the planner's loop.
 
         Only bumps within their d_h of the point contribute (m ≥ 1, so t ≥ (ρ − r_c)/(d_h −
         r_c)): `candidates` (default: `nearby(x, y, reach_m)`) must include every such bump;
-        the few are summed as scalars.
+        the few are summed as scalars. `senses` {h: s_h = ±1} adds the vortex to those
+        bumps, ∇R_h + s_h·J·∇R_h, J the quarter turn about +z (`vortex.py`).
         """
         near = self.nearby(x_m, y_m, self.reach_m) if candidates is None else candidates
         if not near:
@@ -260,6 +265,9 @@ class Bumps:
                 g_b = dg_dt * (m * b / rho + e * (k2 * b / (n * rho) - n * b / rho**3))
             g_a *= heights[h]
             g_b *= heights[h]
+            if senses is not None and h in senses:  # J commutes with the turn to (φ, φ⊥)
+                s = senses[h]
+                g_a, g_b = g_a - s * g_b, g_b + s * g_a
             gx += g_a * mx - g_b * my
             gy += g_a * my + g_b * mx
         return gx, gy

@@ -40,6 +40,11 @@ class PlanRequest(Message):
         description="the clip (0-based) the gripper slides towards: it repels only while "
         "O_T lies outside its repulsive region (the grasp point before it lies inside)",
     )
+    escape: bool = Field(
+        False,
+        description="where the planner makes no progress, turn a vortex round the solids "
+        "trapping it (docs/vortex-escape.md); False plans exactly as without it",
+    )
 
 
 class PlanResult(Message):
@@ -61,4 +66,11 @@ class PlanResult(Message):
         None,
         description="the smallest gap between any gripper body (the planner's footprints: "
         "pads, fingers, palm, ...) and any solid along the path; None with no solid in reach",
+    )
+    escape_steps: int = Field(
+        0,
+        ge=0,
+        description="planner steps taken with the vortex on (0: not asked for or not "
+        "needed); with outcome reached the path escaped through them, otherwise the escape "
+        "failed and the path is the one planned without it",
     )
