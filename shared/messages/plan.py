@@ -42,8 +42,8 @@ class PlanRequest(Message):
     )
     escape: bool = Field(
         False,
-        description="escape a local minimum with the vortex round the solids that trap the "
-        "TCP (docs/field-planner.md)",
+        description="where the planner makes no progress, turn a vortex round the solids "
+        "trapping it (docs/vortex-escape.md); False plans exactly as without it",
     )
 
 
@@ -66,4 +66,11 @@ class PlanResult(Message):
         None,
         description="the smallest gap between any gripper body (the planner's footprints: "
         "pads, fingers, palm, ...) and any solid along the path; None with no solid in reach",
+    )
+    escape_steps: int = Field(
+        0,
+        ge=0,
+        description="planner steps taken with the vortex on (0: not asked for or not "
+        "needed); with outcome reached the path escaped through them, otherwise the escape "
+        "failed and the path is the one planned without it",
     )
