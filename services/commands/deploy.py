@@ -3,9 +3,11 @@
 - `deploy units --prefix DIR [-f GRAPH]`: the systemd units of a graph file
   (shared/deployment/systemd_units.py; with the graph's settings, its settings.yaml beside them);
 - `deploy zenoh --out DIR`: the router's JSON5 with its access control
-  (shared/deployment/zenoh_acl.py);
+  (shared/deployment/zenoh_acl.py); with `--two-hosts cell_pc|robot --link ENDPOINT`
+  that host's router of a cell on two hosts (shared/deployment/zenoh_link.py);
 - `deploy credentials --out DIR`: fresh passwords, the router's dictionary and one env
-  file per user (shared/deployment/zenoh_credentials.py);
+  file per user (shared/deployment/zenoh_credentials.py); with `--two-hosts`, one folder
+  per host, and the robot host's router's login;
 - `deploy certs --out DIR`: a cell CA, the router's and every user's TLS certificate
   (shared/deployment/tls_certs.py, with the cryptography package);
 - `router --config FILE`: run the cell's Zenoh router (services/router).
@@ -37,7 +39,14 @@ from shared.deployment.zenoh_acl import (
     render_router_json5,
     users,
 )
-from shared.deployment.zenoh_credentials import new_passwords, write_credentials
+from shared.deployment.zenoh_credentials import new_passwords, write_credentials, write_login
+from shared.deployment.zenoh_link import (
+    HOSTS,
+    LINK_USER,
+    ROBOT_SIDE,
+    render_link_router_json5,
+    split,
+)
 from shared.errors import ConfigError
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
@@ -86,11 +95,34 @@ def _units(args: argparse.Namespace) -> int:
     return EXIT_DONE
 
 
+def _two_hosts_zenoh(args: argparse.Namespace, graph: Graph, layout: InstallLayout) -> str:
+    if args.tls:
+        raise ConfigError("--two-hosts: TLS on the link is not supported; see deploy/zenoh")
+    if not args.link:
+        raise ConfigError("--two-hosts needs --link, the cell PC's endpoint for the link")
+    default = [args.link, DEFAULT_LISTEN] if args.two_hosts == "cell_pc" else [DEFAULT_LISTEN]
+    return render_link_router_json5(
+        layout.cell,
+        args.two_hosts,
+        args.listen or default,
+        layout.router_credentials,
+        args.link,
+        link_interface=args.link_interface,
+        services=graph.names,
+        robot_side=args.robot_side or ROBOT_SIDE,
+    )
+
+
 def _zenoh(args: argparse.Namespace) -> int:
     out = output_folder(args.out)
     graph = _graph(args)
     cell = args.cell or graph.cell
     layout = InstallLayout(config_dir=PurePosixPath(args.config_dir), cell=cell)
+    if args.two_hosts:
+        path = out / "router.json5"
+        path.write_text(_two_hosts_zenoh(args, graph, layout), encoding="utf-8")
+        print(path)
+        return EXIT_DONE
     tls = None
     if args.tls:
         tls = RouterTls(
@@ -111,8 +143,23 @@ def _zenoh(args: argparse.Namespace) -> int:
     return EXIT_DONE
 
 
+def _two_hosts_credentials(out: Path, graph: Graph, robot_side: list[str] | None) -> None:
+    sides = split(graph.names, robot_side or ROBOT_SIDE)
+    for host in HOSTS:
+        names = [*sides.of(host), LINK_USER] if host == "cell_pc" else list(sides.of(host))
+        passwords = new_passwords(names)  # a host's own: the robot host knows no PC password
+        dictionary = write_credentials(out / host, passwords)
+        print(f"{dictionary}  (the {host} router's dictionary, with its users' env files)")
+        if host == "cell_pc":
+            login = write_login(out / "robot", LINK_USER, passwords[LINK_USER])
+            print(f"{login}  (the robot host's router logs in with it: its EnvironmentFile=)")
+
+
 def _credentials(args: argparse.Namespace) -> int:
     out = Path(args.out)
+    if args.two_hosts:
+        _two_hosts_credentials(out, _graph(args), args.robot_side)
+        return EXIT_DONE
     names = users(_graph(args).names)
     dictionary = write_credentials(out, new_passwords(names))
     print(f"{dictionary}  (the router's dictionary; install as <config-dir>/zenoh/)")
@@ -161,6 +208,15 @@ def _graph_arg(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _robot_side_arg(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--robot-side",
+        action="append",
+        metavar="SERVICE",
+        help=f"--two-hosts: a service on the robot host (repeat; default {' '.join(ROBOT_SIDE)})",
+    )
+
+
 def _config_dir_arg(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--config-dir",
@@ -206,6 +262,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default="usernames",
         help="match users by Zenoh username (default) or by certificate CN (needs --tls)",
     )
+    zenoh.add_argument(
+        "--two-hosts",
+        choices=HOSTS,
+        help="a cell on two hosts: the router of this host (see deploy/zenoh/README.md)",
+    )
+    zenoh.add_argument("--link", help="--two-hosts: the cell PC's endpoint for the link")
+    zenoh.add_argument(
+        "--link-interface", help="--two-hosts robot: the network interface towards the cell PC"
+    )
+    _robot_side_arg(zenoh)
     _graph_arg(zenoh)
     _cell_arg(zenoh)
     _config_dir_arg(zenoh)
@@ -213,6 +279,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
     cred = what.add_parser("credentials", help="fresh Zenoh passwords for every user")
     cred.add_argument("--out", required=True, help="directory for the (0600) files")
+    cred.add_argument(
+        "--two-hosts", action="store_true", help="a folder per host of a cell on two hosts"
+    )
+    _robot_side_arg(cred)
     _graph_arg(cred)
     cred.set_defaults(func=_checked(_credentials))
 

@@ -6,7 +6,8 @@ zenoh`), takes the credentials dictionary and the TLS key from `$CREDENTIALS_DIR
 the session, sends READY=1 and feeds the watchdog from the event loop while the session is
 open. `--listen` replaces the file's endpoints; `--connect` links this router to another
 router (a cell across hosts: the robot side's own router joined to the cell's router, so
-the robot side keeps talking to itself when the link between the hosts fails).
+the robot side keeps talking to itself when the link between the hosts fails); it logs in
+there as CABLEROUTE_ZENOH_USER with CABLEROUTE_ZENOH_PASSWORD when they are set.
 SIGTERM/SIGINT: STOPPING=1, close, exit 0. A bad configuration (unreadable file, not a
 router, missing dictionary) exits 78 (EX_CONFIG, not retried); a session that cannot open
 (port taken) exits 1.
@@ -29,7 +30,8 @@ from typing import NoReturn
 import zenoh
 
 from shared.deployment.systemd_units import ROUTER_KEY_CREDENTIAL
-from shared.deployment.zenoh_credentials import DICTIONARY_FILE
+from shared.deployment.zenoh_credentials import DICTIONARY_FILE, PASSWORD_ENV, USER_ENV
+from shared.deployment.zenoh_link import log_in
 from shared.errors import ConfigError
 from shared.logs import setup_logging
 from shared.runtime import EXIT_CONFIG, EXIT_FAILURE, EXIT_OK
@@ -67,6 +69,11 @@ def load_config(
         passed = Path(cred_dir) / credential if cred_dir else None
         if passed is not None and passed.is_file():
             conf.insert_json5(key, json.dumps(str(passed)))
+    user, password = os.environ.get(USER_ENV), os.environ.get(PASSWORD_ENV)
+    if user and json.loads(conf.get_json("connect/endpoints")):
+        if not password:
+            raise ConfigError(f"{USER_ENV}={user} without {PASSWORD_ENV}")
+        log_in(conf, user, password)
     for what, key in (("credentials dictionary", DICTIONARY_KEY), ("TLS key", TLS_KEY_KEY)):
         file = json.loads(conf.get_json(key))
         if file is not None and not os.access(file, os.R_OK):
@@ -83,7 +90,12 @@ async def serve(conf: zenoh.Config, stop: asyncio.Event) -> int:
         return EXIT_FAILURE
     endpoints = json.loads(conf.get_json("listen/endpoints"))
     acl = json.loads(conf.get_json("access_control/enabled"))
-    log.info("router up", extra={"endpoints": endpoints, "access_control": acl})
+    connect = json.loads(conf.get_json("connect/endpoints"))
+    login = json.loads(conf.get_json("transport/auth/usrpwd/user"))
+    log.info(
+        "router up",
+        extra={"endpoints": endpoints, "connect": connect, "login": login, "access_control": acl},
+    )
     notify(f"READY=1\nSTATUS=routing on {', '.join(endpoints)}")
     period_s = watchdog_period_s() or IDLE_PERIOD_S
     loop = asyncio.get_running_loop()

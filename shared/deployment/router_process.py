@@ -15,7 +15,7 @@ import signal
 import socket
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 ROUTER_READY_TIMEOUT_S = 30.0
@@ -42,11 +42,13 @@ class RouterProcess:
         connect: Sequence[str] = (),
         prefix: Sequence[str] = (),
         name: str = "router",
+        environment: Mapping[str, str] | None = None,
     ) -> None:
         self.config = config
         self.listen = tuple(listen)
         self.connect = tuple(connect)
         self.prefix = tuple(prefix)
+        self.environment = dict(environment or {})  # e.g. the login to the linked router
         self._notify_path = work_dir / f"{name}.notify"
         self._log_path = work_dir / f"{name}.log"
         self.process: asyncio.subprocess.Process | None = None
@@ -72,7 +74,7 @@ class RouterProcess:
             with self._log_path.open("ab") as log:
                 self.process = await asyncio.create_subprocess_exec(
                     *self._argv(),
-                    env=_router_env(NOTIFY_SOCKET=str(self._notify_path)),
+                    env=_router_env(**self.environment, NOTIFY_SOCKET=str(self._notify_path)),
                     stdout=log,
                     stderr=log,
                 )

@@ -108,7 +108,10 @@ def grants(cell: str, user: str) -> Grants:
     return Grants(user, tuple(sorted(put)), tuple(sorted(serve)), (keys.alive(cell, user),))
 
 
-def _rule(rule_id: str, flows: Iterable[str], messages: Iterable[str], exprs: Iterable[str]) -> Any:
+def allow_rule(
+    rule_id: str, flows: Iterable[str], messages: Iterable[str], exprs: Iterable[str]
+) -> dict[str, Any]:
+    """An `allow` rule of access control: these messages, these flows, these key expressions."""
     return {
         "id": rule_id,
         "permission": "allow",
@@ -126,8 +129,8 @@ def access_control(
         raise ValueError("access control needs at least one user")
     everything = keys.everything(cell)
     rules = [
-        _rule("cell.read", ["ingress"], READ_MESSAGES, [everything]),
-        _rule("cell.receive", ["egress"], RECEIVE_MESSAGES, [everything]),
+        allow_rule("cell.read", ["ingress"], READ_MESSAGES, [everything]),
+        allow_rule("cell.receive", ["egress"], RECEIVE_MESSAGES, [everything]),
     ]
     subjects: list[dict[str, Any]] = [{"id": "cell.users", subject: list(all_users)}]
     policies: list[dict[str, Any]] = [
@@ -142,7 +145,7 @@ def access_control(
             ("alive", ["liveliness_token"], g.alive),
         ):
             if exprs:
-                rules.append(_rule(f"{user}.{suffix}", ["ingress"], messages, exprs))
+                rules.append(allow_rule(f"{user}.{suffix}", ["ingress"], messages, exprs))
                 own.append(f"{user}.{suffix}")
         if own:
             subjects.append({"id": user, subject: [user]})
@@ -202,16 +205,16 @@ _HEADER = """\
 """
 
 
-def _json5(value: Any, indent: int = 0) -> str:
-    """JSON (valid JSON5) with objects one key a line and lists of scalars on one line."""
+def json5_text(value: Any, indent: int = 0) -> str:
+    """JSON (valid JSON5): objects one key a line, lists of scalars on one line."""
     pad = "  " * (indent + 1)
     if isinstance(value, dict):
         if not value:
             return "{}"
-        items = [f"{pad}{json.dumps(k)}: {_json5(v, indent + 1)}" for k, v in value.items()]
+        items = [f"{pad}{json.dumps(k)}: {json5_text(v, indent + 1)}" for k, v in value.items()]
         return "{\n" + ",\n".join(items) + "\n" + "  " * indent + "}"
     if isinstance(value, list) and any(isinstance(v, dict | list) for v in value):
-        items = [pad + _json5(v, indent + 1) for v in value]
+        items = [pad + json5_text(v, indent + 1) for v in value]
         return "[\n" + ",\n".join(items) + "\n" + "  " * indent + "]"
     return json.dumps(value)
 
@@ -225,7 +228,7 @@ def render_router_json5(
     subject: SubjectKind = "usernames",
 ) -> str:
     """The router's JSON5 file: a header saying how to change it, then the settings."""
-    body = _json5(router_settings(cell, listen, credentials_file, all_users, tls, subject))
+    body = json5_text(router_settings(cell, listen, credentials_file, all_users, tls, subject))
     return _HEADER.format(cell=keys.check_name("cell", cell)) + body + "\n"
 
 
@@ -267,6 +270,6 @@ def render_client_tls_json5(user: str, ca: PurePath, certificate: PurePath, key:
     )
     return (
         header
-        + _json5({"transport": {"link": {"tls": client_tls_section(ca, certificate, key)}}})
+        + json5_text({"transport": {"link": {"tls": client_tls_section(ca, certificate, key)}}})
         + "\n"
     )

@@ -4,6 +4,8 @@
 - `credentials.txt`: `user:password` per line, the router's `dictionary_file`;
 - `<user>.env`: `CABLEROUTE_ZENOH_USER=` and `CABLEROUTE_ZENOH_PASSWORD=` for that user
   only (systemd reads it as root through `EnvironmentFile=`; the service never needs to).
+`write_login(out_dir, user, password)` writes one `<user>.env` (the robot host's router's
+login to the cell PC's router, for a cell on two hosts).
 Passwords are 32 random URL-safe characters from `secrets`; they never go into the repo.
 """
 
@@ -41,17 +43,27 @@ def _write_private(path: Path, text: str) -> None:
     os.chmod(path, 0o600)  # an existing file keeps its mode through O_CREAT
 
 
-def write_credentials(out_dir: Path, passwords: Mapping[str, str]) -> Path:
-    """Write the dictionary and the per-user env files into `out_dir`; the dictionary's path."""
+def _folder(out_dir: Path) -> Path:
     try:
         out_dir.mkdir(parents=True, exist_ok=True, mode=0o700)
     except OSError as exc:
         raise ConfigError(f"{out_dir}: cannot create: {exc.strerror}") from None
-    dictionary = out_dir / DICTIONARY_FILE
+    return out_dir
+
+
+def write_login(out_dir: Path, user: str, password: str) -> Path:
+    """Write `<user>.env` (the login of one user) into `out_dir`; its path."""
+    path = _folder(out_dir) / f"{check_name('user', user)}.env"
+    _write_private(path, "".join(f"{k}={v}\n" for k, v in user_env(user, password).items()))
+    return path
+
+
+def write_credentials(out_dir: Path, passwords: Mapping[str, str]) -> Path:
+    """Write the dictionary and the per-user env files into `out_dir`; the dictionary's path."""
+    dictionary = _folder(out_dir) / DICTIONARY_FILE
     _write_private(dictionary, "".join(f"{u}:{p}\n" for u, p in passwords.items()))
     for user, password in passwords.items():
-        env = user_env(user, password)
-        _write_private(out_dir / f"{user}.env", "".join(f"{k}={v}\n" for k, v in env.items()))
+        write_login(out_dir, user, password)
     return dictionary
 
 

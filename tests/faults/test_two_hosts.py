@@ -6,9 +6,13 @@ the recorder, estimator, planner and supervisor; the robot host runs its own rou
 linked to the cell's router across the veth, and the sim cell and both gateways as its
 clients. The robot side needs a router of its own: with the gateways talking to the sim
 cell (or the robot controller) through a router on the other host, a cut link would also
-cut the gateway from the robot it has to stop. Each launcher runs its children under
+cut the gateway from the robot it has to stop. Both routers run the deployed configuration
+for two hosts (`cableroute deploy zenoh --two-hosts`: authentication, each host's access
+control, and the link's): every service logs in with its host's password, the robot
+host's router logs in to the cell PC's as the link user, and the cell PC's router is known
+to the robot host's by the veth it is reached over. Each launcher runs its children under
 `ip netns exec HOST`; the test's own sessions reach each host's router over a Unix socket
-(a file, not in any network namespace), like a console on that host. The cut is one
+(a file, not in any network namespace), logged in as the operator of that host. The cut is one
 SIOCSIFFLAGS call on a socket of the planning host, stamped just before it (no datagram
 crossed after the stamp). Running `ip` for it stamped the cut before a fork, an exec and
 a netns switch: a heartbeat crossed 20 ms after that stamp on a loaded machine.
@@ -22,7 +26,6 @@ import asyncio
 import contextlib
 import ctypes
 import fcntl
-import json
 import os
 import shutil
 import socket
@@ -38,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import zenoh
 
 from services.commands.packaged import default_graph
 from services.routing_supervisor.machine import WORLD_REASONS
@@ -46,6 +50,8 @@ from shared.bus import ZenohBus
 from shared.bus_endpoints import Subscription
 from shared.deployment.launcher import running_cell
 from shared.deployment.router_process import RouterProcess
+from shared.deployment.zenoh_credentials import new_passwords, user_env, write_credentials
+from shared.deployment.zenoh_link import LINK_USER, Host, render_link_router_json5, split
 from shared.messages import (
     CommandStatus,
     Health,
@@ -189,17 +195,36 @@ def hosts() -> Iterator[Hosts]:
             _ip("netns", "del", namespace)
 
 
-def _open_router_config(path: Path) -> Path:
-    """A router configuration without authentication: endpoints come on the command line."""
-    conf = {
-        "mode": "router",
-        "listen": {"endpoints": []},
-        "connect": {"endpoints": []},
-        "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
-        "transport": {"link": {"tx": {"lease": 1000}}},
+@dataclass(frozen=True)
+class Deployed:
+    """Each host's router configuration file and its users' passwords."""
+
+    configs: dict[Host, Path]
+    passwords: dict[Host, dict[str, str]]
+
+    def env(self, host: Host, user: str) -> dict[str, str]:
+        """What `user` logs in to `host`'s router with."""
+        return user_env(user, self.passwords[host][user])
+
+
+def _deploy(
+    work: Path, name: str, listen: dict[Host, list[str]], link: str, link_interface: str
+) -> Deployed:
+    """Fresh passwords per host, and both routers' configurations for them."""
+    sides = split(robot_side=ROBOT_SIDE)
+    passwords: dict[Host, dict[str, str]] = {
+        "cell_pc": new_passwords([*sides.cell_pc, LINK_USER]),
+        "robot": new_passwords(sides.robot),
     }
-    path.write_text(json.dumps(conf, indent=1), encoding="utf-8")
-    return path
+    configs: dict[Host, Path] = {}
+    for host, users in passwords.items():
+        dictionary = write_credentials(work / f"{host}-credentials", users)
+        text = render_link_router_json5(
+            name, host, listen[host], dictionary, link, link_interface=link_interface
+        )
+        configs[host] = work / f"{host}-router.json5"
+        configs[host].write_text(text, encoding="utf-8")
+    return Deployed(configs, passwords)
 
 
 @dataclass
@@ -212,25 +237,37 @@ class Cell:
     cut: Callable[[], tuple[int, float]]
 
 
+def _console(endpoint: str, deployed: Deployed, host: Host) -> zenoh.Config:
+    """The test's session on a host's router: the operator of that host."""
+    password = deployed.passwords[host][keys.OPERATOR]
+    return client_config([endpoint], user=keys.OPERATOR, password=password)
+
+
 @contextlib.asynccontextmanager
 async def two_host_cell(hosts: Hosts, work: Path, name: str) -> AsyncIterator[Cell]:
     """Routers, then the robot side, then the planning side; all stopped after the block."""
     sockets = Path(tempfile.mkdtemp(prefix="cr-"))  # short: a Unix socket path is <108 B
-    config = _open_router_config(work / "router.json5")
+    link = f"tcp/{PLANNING_IP}:{PORT}"
+    listen: dict[Host, list[str]] = {
+        "cell_pc": [link, f"unixsock-stream/{sockets}/planning.sock"],
+        "robot": [f"tcp/127.0.0.1:{PORT}", f"unixsock-stream/{sockets}/robot.sock"],
+    }
+    deployed = _deploy(work, name, listen, link, hosts.robot_dev)
     cell_router = RouterProcess(
-        config,
+        deployed.configs["cell_pc"],
         work,
-        listen=[f"tcp/{PLANNING_IP}:{PORT}", f"unixsock-stream/{sockets}/planning.sock"],
+        listen=listen["cell_pc"],
         prefix=Hosts.exec_in(hosts.planning),
         name="planning-router",
     )
     robot_router = RouterProcess(
-        config,
+        deployed.configs["robot"],
         work,
-        listen=[f"tcp/127.0.0.1:{PORT}", f"unixsock-stream/{sockets}/robot.sock"],
-        connect=[f"tcp/{PLANNING_IP}:{PORT}"],
+        listen=listen["robot"],
+        connect=[link],
         prefix=Hosts.exec_in(hosts.robot),
         name="robot-router",
+        environment=deployed.env("cell_pc", LINK_USER),
     )
     env = {
         "CABLEROUTE_SCENE_FILE": str(SCENARIO),
@@ -259,18 +296,18 @@ async def two_host_cell(hosts: Hosts, work: Path, name: str) -> AsyncIterator[Ce
                 extra_env=env,
                 external_router=f"tcp/127.0.0.1:{PORT}",
                 command_prefix=Hosts.exec_in(hosts.robot),
+                child_env={n: deployed.env("robot", n) for n in ROBOT_SIDE},
             ),
             running_cell(
                 [by_name[n] for n in PLANNING_SIDE],
                 cell=name,
                 extra_env=env,
-                external_router=f"tcp/{PLANNING_IP}:{PORT}",
+                external_router=link,
                 command_prefix=Hosts.exec_in(hosts.planning),
+                child_env={n: deployed.env("cell_pc", n) for n in PLANNING_SIDE},
             ),
-            await ZenohBus.open(
-                client_config([f"unixsock-stream/{sockets}/planning.sock"])
-            ) as planning,
-            await ZenohBus.open(client_config([f"unixsock-stream/{sockets}/robot.sock"])) as robot,
+            await ZenohBus.open(_console(listen["cell_pc"][1], deployed, "cell_pc")) as planning,
+            await ZenohBus.open(_console(listen["robot"][1], deployed, "robot")) as robot,
         ):
             yield Cell(name, planning, robot, cut)
     finally:
