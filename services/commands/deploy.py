@@ -39,13 +39,14 @@ from shared.deployment.zenoh_acl import (
     render_router_json5,
     users,
 )
-from shared.deployment.zenoh_credentials import new_passwords, write_credentials, write_login
+from shared.deployment.zenoh_credentials import new_passwords, write_credentials
 from shared.deployment.zenoh_link import (
     HOSTS,
     LINK_USER,
     ROBOT_SIDE,
+    dictionary_of,
     render_link_router_json5,
-    split,
+    write_two_host_credentials,
 )
 from shared.errors import ConfigError
 
@@ -144,15 +145,10 @@ def _zenoh(args: argparse.Namespace) -> int:
 
 
 def _two_hosts_credentials(out: Path, graph: Graph, robot_side: list[str] | None) -> None:
-    sides = split(graph.names, robot_side or ROBOT_SIDE)
+    write_two_host_credentials(out, graph.names, robot_side or ROBOT_SIDE)
     for host in HOSTS:
-        names = [*sides.of(host), LINK_USER] if host == "cell_pc" else list(sides.of(host))
-        passwords = new_passwords(names)  # a host's own: the robot host knows no PC password
-        dictionary = write_credentials(out / host, passwords)
-        print(f"{dictionary}  (the {host} router's dictionary, with its users' env files)")
-        if host == "cell_pc":
-            login = write_login(out / "robot", LINK_USER, passwords[LINK_USER])
-            print(f"{login}  (the robot host's router logs in with it: its EnvironmentFile=)")
+        print(f"{dictionary_of(out, host)}  (the {host} router's dictionary; its users' .env)")
+    print(f"{out / 'robot' / LINK_USER}.env  (the robot host's router's login: EnvironmentFile=)")
 
 
 def _credentials(args: argparse.Namespace) -> int:

@@ -24,13 +24,19 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from pathlib import PurePath
+from pathlib import Path, PurePath
 from typing import Any, Literal
 
 import zenoh
 
 from shared import keys
 from shared.deployment.zenoh_acl import allow_rule, grants, json5_text, router_settings, users
+from shared.deployment.zenoh_credentials import (
+    DICTIONARY_FILE,
+    new_passwords,
+    write_credentials,
+    write_login,
+)
 
 # The robot host's router logs in to the cell PC's router as this user.
 LINK_USER = "robot_router"
@@ -231,6 +237,28 @@ def render_link_router_json5(
     )
     header = _HEADER.format(cell=keys.check_name("cell", cell), host=host, link_user=LINK_USER)
     return header + json5_text(settings) + "\n"
+
+
+def write_two_host_credentials(
+    out_dir: Path, services: Sequence[str] = (), robot_side: Sequence[str] = ROBOT_SIDE
+) -> dict[Host, dict[str, str]]:
+    """Fresh passwords per host, so the robot host holds none of the cell PC's but the
+    link's: `out_dir/<host>/` gets that host's dictionary and users' env files, and
+    `out_dir/robot/` also the login of its router (`LINK_USER.env`). The passwords by host."""
+    sides = split(services, robot_side)
+    passwords: dict[Host, dict[str, str]] = {
+        "cell_pc": new_passwords([*sides.cell_pc, LINK_USER]),
+        "robot": new_passwords(sides.robot),
+    }
+    for host in HOSTS:
+        write_credentials(out_dir / host, passwords[host])
+    write_login(out_dir / "robot", LINK_USER, passwords["cell_pc"][LINK_USER])
+    return passwords
+
+
+def dictionary_of(out_dir: Path, host: Host) -> Path:
+    """Where `write_two_host_credentials` put `host`'s dictionary."""
+    return out_dir / host / DICTIONARY_FILE
 
 
 def log_in(conf: zenoh.Config, user: str, password: str) -> None:

@@ -50,8 +50,15 @@ from shared.bus import ZenohBus
 from shared.bus_endpoints import Subscription
 from shared.deployment.launcher import running_cell
 from shared.deployment.router_process import RouterProcess
-from shared.deployment.zenoh_credentials import new_passwords, user_env, write_credentials
-from shared.deployment.zenoh_link import LINK_USER, Host, render_link_router_json5, split
+from shared.deployment.zenoh_credentials import user_env
+from shared.deployment.zenoh_link import (
+    HOSTS,
+    LINK_USER,
+    Host,
+    dictionary_of,
+    render_link_router_json5,
+    write_two_host_credentials,
+)
 from shared.messages import (
     CommandStatus,
     Health,
@@ -211,16 +218,18 @@ def _deploy(
     work: Path, name: str, listen: dict[Host, list[str]], link: str, link_interface: str
 ) -> Deployed:
     """Fresh passwords per host, and both routers' configurations for them."""
-    sides = split(robot_side=ROBOT_SIDE)
-    passwords: dict[Host, dict[str, str]] = {
-        "cell_pc": new_passwords([*sides.cell_pc, LINK_USER]),
-        "robot": new_passwords(sides.robot),
-    }
+    credentials = work / "credentials"
+    passwords = write_two_host_credentials(credentials, robot_side=ROBOT_SIDE)
     configs: dict[Host, Path] = {}
-    for host, users in passwords.items():
-        dictionary = write_credentials(work / f"{host}-credentials", users)
+    for host in HOSTS:
         text = render_link_router_json5(
-            name, host, listen[host], dictionary, link, link_interface=link_interface
+            name,
+            host,
+            listen[host],
+            dictionary_of(credentials, host),
+            link,
+            link_interface=link_interface,
+            robot_side=ROBOT_SIDE,
         )
         configs[host] = work / f"{host}-router.json5"
         configs[host].write_text(text, encoding="utf-8")

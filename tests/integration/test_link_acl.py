@@ -37,9 +37,10 @@ from shared.deployment.zenoh_credentials import new_passwords, write_credentials
 from shared.deployment.zenoh_link import (
     LINK_USER,
     Host,
+    dictionary_of,
     log_in,
     render_link_router_json5,
-    split,
+    write_two_host_credentials,
 )
 from shared.errors import BusError
 from shared.messages import CableShape, Empty, Health, Message, ShapeRequest
@@ -106,24 +107,24 @@ async def _two_hosts(work: Path, *, genuine_cell_pc: bool) -> AsyncIterator[TwoH
         "cell_pc": link,
         "robot": f"unixsock-stream/{sockets}/robot.sock",
     }
-    sides = split()
-    names = [*sides.cell_pc, LINK_USER] if genuine_cell_pc else [INTRUDER, LINK_USER]
-    passwords: dict[Host, dict[str, str]] = {
-        "cell_pc": new_passwords(names),
-        "robot": new_passwords(sides.robot),
-    }
-    dictionary = {h: write_credentials(work / h, passwords[h]) for h in passwords}
+    passwords = write_two_host_credentials(work)
     if genuine_cell_pc:
-        text = render_link_router_json5(CELL, "cell_pc", [link], dictionary["cell_pc"], link)
+        text = render_link_router_json5(
+            CELL, "cell_pc", [link], dictionary_of(work, "cell_pc"), link
+        )
         cell_pc_conf = zenoh.Config.from_json5(text)
     else:
-        cell_pc_conf = _rogue_router(link, dictionary["cell_pc"])
+        passwords["cell_pc"] = {
+            INTRUDER: new_passwords([INTRUDER])[INTRUDER],
+            LINK_USER: passwords["cell_pc"][LINK_USER],
+        }
+        cell_pc_conf = _rogue_router(link, write_credentials(work / "rogue", passwords["cell_pc"]))
     robot_conf = zenoh.Config.from_json5(
         render_link_router_json5(
             CELL,
             "robot",
             [endpoints["robot"]],
-            dictionary["robot"],
+            dictionary_of(work, "robot"),
             link,
             link_interface=_loopback_interface(),
         )

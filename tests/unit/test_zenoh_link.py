@@ -32,6 +32,7 @@ from shared.deployment.zenoh_link import (
     Crossing,
     Host,
     crossing,
+    dictionary_of,
     link_router_settings,
     render_link_router_json5,
     split,
@@ -227,8 +228,8 @@ def test_deploy_zenoh_and_credentials_for_two_hosts(tmp_path: Path) -> None:
             services=default_graph().names,
         )
     sides = split()
-    cell_pc = read_dictionary(tmp_path / "k" / "cell_pc" / "credentials.txt")
-    robot = read_dictionary(tmp_path / "k" / "robot" / "credentials.txt")
+    cell_pc = read_dictionary(dictionary_of(tmp_path / "k", "cell_pc"))
+    robot = read_dictionary(dictionary_of(tmp_path / "k", "robot"))
     assert set(cell_pc) == {*sides.cell_pc, LINK_USER}
     assert set(robot) == set(sides.robot)
     assert cell_pc[keys.OPERATOR] != robot[keys.OPERATOR]  # a robot host knows no PC password
