@@ -244,7 +244,7 @@ TOPICS: tuple[TopicSpec, ...] = (
     ),
     TopicSpec(
         "routing.keepalive",
-        ROUTING_SUPERVISOR,
+        ROBOT_GATEWAY,  # addressed to the gateway, so it crosses a two-host link to it
         "keepalive",
         MotionKeepAlive,
         ROUTING_SUPERVISOR,

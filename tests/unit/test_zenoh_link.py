@@ -85,9 +85,12 @@ def test_a_bad_robot_side_is_refused(robot_side: tuple[str, ...], message: str) 
 
 def test_the_robot_host_gets_the_commands_addressed_to_it_and_heartbeats() -> None:
     to_robot, _ = _ways()
-    commands = {_key(n) for n in ("robot.cmd.motion", "robot.cmd.gripper", "robot.cmd.stop")}
+    commands = {
+        _key(n)
+        for n in ("robot.cmd.motion", "robot.cmd.gripper", "robot.cmd.stop", "routing.keepalive")
+    }
     beats = {keys.heartbeat(u).key(CELL) for u in split().cell_pc if u != keys.OPERATOR}
-    assert set(to_robot.put) == commands | beats | {_key("sim.fault")}
+    assert set(to_robot.put) == commands | beats | {_key("sim.fault"), _key("sim.disturb")}
 
 
 def test_the_cell_pc_gets_everything_the_robot_hosts_users_may_put() -> None:
