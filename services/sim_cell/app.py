@@ -160,7 +160,7 @@ class SimCell:
         w = self.world
         try:
             given = push.displace_cable_m  # None: out_of_fingers (the message has one of two)
-            done = w.disturb(w.out_of_fingers_m() if given is None else given)
+            done = w.disturb(w.out_of_fingers_m() if given is None else given, push.hold_s)
         except (ValueError, DriverError) as exc:
             self.ctx.counters["bad_disturbances"] = self.ctx.counters.get("bad_disturbances", 0) + 1
             log.warning("disturbance refused", extra={"seq": push.seq, "error": str(exc)})

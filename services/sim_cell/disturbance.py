@@ -39,6 +39,10 @@ class Push:
     moved: int
     reach_m: tuple[float, float]
     """Arc length over which the push fades out before and after the pads (m)."""
+    qpos_index: npt.NDArray[np.intp]
+    """The qpos entries of the moved vertices (3 per vertex): what a hold keeps in place."""
+    dof_index: npt.NDArray[np.intp]
+    """Their qvel entries, in the same order."""
 
 
 def out_of_fingers_m(gripper: GripperGeometry, cable_radius_m: float) -> F64Array:
@@ -138,4 +142,7 @@ def push_hose(
     qvel[moved] = 0.0
     data.qvel[hose.free_dofs] = qvel.ravel()
     mujoco.mj_forward(model, data)
-    return Push(centre, d_w, d_e.copy(), int(np.count_nonzero(weights > 0.0)), reach)
+    index = np.asarray(hose.free_qpos, dtype=np.intp).reshape(-1, 3)[moved].ravel()
+    dofs = np.asarray(hose.free_dofs, dtype=np.intp).reshape(-1, 3)[moved].ravel()
+    count = int(np.count_nonzero(weights > 0.0))
+    return Push(centre, d_w, d_e.copy(), count, reach, index, dofs)

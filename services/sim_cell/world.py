@@ -22,6 +22,7 @@ from collections.abc import Sequence
 
 import mujoco
 import numpy as np
+import numpy.typing as npt
 
 from services.sim_cell.clamp_forces import ClampReactions
 from services.sim_cell.clip_capture import ClipCaptures
@@ -39,6 +40,8 @@ from shared.arrays import F64Array
 from shared.errors import DriverError
 from shared.gripper import GripperGeometry
 from shared.scene import Scene
+
+IntArray = npt.NDArray[np.intp]
 
 
 class SimWorld:
@@ -108,6 +111,7 @@ class SimWorld:
         self.clamps = ClampReactions(m, cell.layout)
         self.hose = HoseTruth(m, d, cell.layout)
         self._events: list[Event] = []
+        self._hold: tuple[IntArray, IntArray, F64Array, float] | None = None
         self.touches = Touches(m, d, self._events)
         self.taxels = TaxelImage(cell.layout.arcs_m)
         self.clips = (
@@ -150,6 +154,7 @@ class SimWorld:
             if clips is not None and clips.holding:
                 clips.ramp(chunk * self._dt)
             mujoco.mj_step(m, d, nstep=chunk)
+            self._keep_held()
             left -= chunk
             if motion is not None:
                 motion.advance(chunk)
@@ -276,9 +281,10 @@ class SimWorld:
         self._fingers()
         return out_of_fingers_m(self._geometry(), self.hose.layout.radius_m)
 
-    def disturb(self, displacement_e_m: Sequence[float] | F64Array) -> Push:
+    def disturb(self, displacement_e_m: Sequence[float] | F64Array, hold_s: float = 0.0) -> Push:
         """Move the hose between the pads by ``displacement_e_m`` (3,) m in {E} at once
-        (``disturbance.push_hose``); a ``HoseDisturbed`` event says what moved.
+        (``disturbance.push_hose``) and keep the moved stretch there for ``hold_s`` (a hand
+        holding it; then it is let go); a ``HoseDisturbed`` event says what moved.
 
         ValueError when no hose lies between the pads, a clip holds it there, or the push
         would carry it through a pad.
@@ -301,7 +307,22 @@ class SimWorld:
         self._events.append(
             HoseDisturbed(self.time_s, push.displacement_e_m, push.arc_m, push.moved, push.reach_m)
         )
+        if hold_s > 0:
+            index = push.qpos_index
+            self._hold = (index, push.dof_index, self.data.qpos[index].copy(), self.time_s + hold_s)
         return push
+
+    def _keep_held(self) -> None:
+        """Put a held push's vertices back where the push left them, at rest, until its
+        time is up."""
+        if self._hold is None:
+            return
+        index, dofs, positions, until_s = self._hold
+        if self.time_s >= until_s:
+            self._hold = None
+            return
+        self.data.qpos[index] = positions
+        self.data.qvel[dofs] = 0.0
 
     def _geometry(self) -> GripperGeometry:
         return self.gripper if self.gripper is not None else GripperGeometry()

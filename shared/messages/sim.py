@@ -140,6 +140,13 @@ class SimDisturbance(Message):
 
     displace_cable_m: Vec3Array | None = None
     out_of_fingers: bool = False
+    hold_s: float = Field(
+        0.0,
+        ge=0,
+        le=10,
+        description="keep the pushed stretch where the push left it this long, then let go "
+        "(a hand holding it: held at rest, the hose springs back between the pads at once)",
+    )
 
     @model_validator(mode="after")
     def _one_push(self) -> SimDisturbance:

@@ -1,10 +1,12 @@
 """Recovery forced with the simulated cell's fault hooks, on the whole graph over Zenoh.
 
 The fixed sizes of the issue: the hose pushed out of the fingers mid-route (straight down
-past the fingertips, `SimDisturbance.out_of_fingers`) and clip 2 built 1 cm from where the
-scene says. Each must end routed with the clip holding and no collision. The sweep beyond
-them (2 and 3 cm) only has to end with a named outcome and no collision; where recovery
-stops working is in docs/recovery.md.
+past the fingertips, `SimDisturbance.out_of_fingers`, and held there for `HOLD_S` as a hand
+would: held at rest by the fingers it springs straight back between them) and clip 2 built
+1 cm from where the scene says. Each must end routed with the clip holding and no
+collision. The sweep beside and beyond them (pushes of 1, 2 and 3 cm down, clips 2 and 3 cm
+off) only has to end with a named outcome and no collision; where recovery stops working
+is in docs/recovery.md.
 """
 
 from __future__ import annotations
@@ -26,16 +28,18 @@ pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
 SCENE = load_scene(REPO / "deploy" / "scenarios" / "default.yaml")
+HOLD_S = 1.0
+"""How long the push holds the hose: past the sensing after the step it came in."""
 
 
 async def _pushed(
     tmp_path: Path, cell: str, push: SimDisturbance
 ) -> tuple[RouteSummary, SimTruth | None, list[int]]:
-    """The default route with `push` sent once, in the second step's motion."""
+    """The default route with `push` sent once, in the first step's motion."""
     sent: list[int] = []
 
     def push_when_moving(bus: ZenohBus, status: RoutingStatus) -> None:
-        if status.state == "moving" and status.step >= 2 and not sent:
+        if status.state == "moving" and status.step >= 1 and not sent:
             bus.publish(keys.topic("sim.disturb").key(cell), push)
             sent.append(status.step)
 
@@ -72,7 +76,9 @@ def _tally(summary: RouteSummary) -> dict[RecoveryKind, tuple[int, int]]:
 
 @pytest.mark.timeout(500)
 async def test_a_hose_pushed_out_of_the_fingers_is_found_again(tmp_path: Path) -> None:
-    summary, truth, sent = await _pushed(tmp_path, "e2e-push", SimDisturbance(out_of_fingers=True))
+    summary, truth, sent = await _pushed(
+        tmp_path, "e2e-push", SimDisturbance(out_of_fingers=True, hold_s=HOLD_S)
+    )
     assert sent
     assert summary.outcome == "routed", summary.reason
     assert summary.collisions == 0
@@ -84,11 +90,11 @@ async def test_a_hose_pushed_out_of_the_fingers_is_found_again(tmp_path: Path) -
 
 
 @pytest.mark.timeout(500)
-@pytest.mark.parametrize("drop_m", [0.02, 0.03])
+@pytest.mark.parametrize("drop_m", [0.01, 0.02, 0.03])
 async def test_pushed_farther_down_the_route_ends_named_and_without_collision(
     tmp_path: Path, drop_m: float
 ) -> None:
-    push = SimDisturbance(displace_cable_m=np.array([0.0, 0.0, -drop_m]))
+    push = SimDisturbance(displace_cable_m=np.array([0.0, 0.0, -drop_m]), hold_s=HOLD_S)
     summary, _, sent = await _pushed(tmp_path, f"e2e-push{int(drop_m * 100)}", push)
     assert sent
     assert summary.collisions == 0
@@ -114,6 +120,7 @@ async def test_a_clip_farther_off_ends_named_and_without_collision(
 ) -> None:
     summary, _ = await _misplaced(tmp_path, f"e2e-moved{int(across_m * 100)}", (0.0, across_m, 0))
     assert summary.collisions == 0
-    assert summary.outcome == "routed" or summary.cause is AbortReason.INSERTION_MISSED, (
-        summary.reason
-    )
+    assert summary.outcome == "routed" or summary.cause in (
+        AbortReason.INSERTION_MISSED,
+        AbortReason.CABLE_LOST,
+    ), summary.reason

@@ -193,3 +193,19 @@ def test_clip_offsets_setting_reads_json_and_is_checked_against_the_scene(
     monkeypatch.setenv("SIM_CELL_CLIP_OFFSETS_M", '{"2": [0.0, 0.01, 0.0]}')
     with pytest.raises(ConfigError, match=r"CLIP_OFFSETS_M\[2\]: clip 2 is not an intermediate"):
         load_settings(Settings)
+
+
+def test_a_held_push_keeps_the_fingers_empty_until_it_is_let_go() -> None:
+    # Held where it rests, the hose springs back between the pads at once (docs/faults.md);
+    # held by the push for 0.2 s, the pads feel nothing all that time, then it comes back.
+    world = SimWorld(straight_scene(), GRIPPER, rng=None, tcp_start_m=(0.3, 0.0, 0.26))
+    grasp(world, 0.305, pinch_n=1.0)
+    assert np.all(_pad_totals(world, 50) > 0.5)
+    world.disturb(world.out_of_fingers_m(), hold_s=0.2)
+    for _ in range(3):  # 150 ms of the 200 held, in 50 ms frames
+        assert np.all(_pad_totals(world, 50) == 0.0)
+    world.step(50)  # let go at 200 ms
+    world.step(300)
+    hose = world.hose_in_tcp()
+    nearest = hose[int(np.argmin(np.linalg.norm(hose, axis=1)))]
+    assert float(nearest[2]) > GRIPPER.finger_bottom_m  # back up past the fingertips
