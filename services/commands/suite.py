@@ -159,7 +159,7 @@ async def route_job(job: Job, out: Path, timeout_s: float) -> Outcome:
             ready_timeout_s=READY_TIMEOUT_S,
             recovery=job.recovery,
         )
-    except (BusError, LaunchError, TimeoutError) as exc:
+    except (BusError, LaunchError, TimeoutError, OSError) as exc:
         row = row_of(job, None, None, (), time.monotonic() - started, str(exc))
         return Outcome(job, row, None, None)
     collisions: list[CollisionEvent] = []
