@@ -73,19 +73,6 @@ def with_overrides(scene: Scene, args: argparse.Namespace) -> Scene:
     return parse_scene(data, "command line overrides")
 
 
-PORT_TRIES = 3
-"""A free port can be taken (as another connection's ephemeral port) before the router
-binds it: the cell is brought up on a new one, this many times in all."""
-
-
-def _port_taken(cell_task: asyncio.Task[int]) -> bool:
-    """Whether the cell ended because its router's port was in use."""
-    if not cell_task.done() or cell_task.cancelled():
-        return False
-    exc = cell_task.exception()
-    return exc is not None and "Address already in use" in str(exc)
-
-
 async def route_once(
     scene: Scene,
     strategy: str,
@@ -114,24 +101,19 @@ async def route_once(
     with tempfile.TemporaryDirectory(prefix="cableroute-") as tmp:
         scene_file = Path(tmp) / "scene.yaml"
         scene_file.write_text(yaml.safe_dump(scene.model_dump(mode="json")))
-        for attempt in range(1, PORT_TRIES + 1):
-            launcher = Launcher(
-                graph.services,
-                cell=cell,
-                port=free_port(),
-                extra_env={**graph_environment(graph, Path(tmp), scene_file), **(env or {})},
-                log_dir=log_dir,
-                ready_timeout_s=ready_timeout_s,
-            )
-            stop = asyncio.Event()
-            cell_task = asyncio.create_task(launcher.run(stop))
+        launcher = Launcher(
+            graph.services,
+            cell=cell,
+            port=free_port(),
+            extra_env={**graph_environment(graph, Path(tmp), scene_file), **(env or {})},
+            log_dir=log_dir,
+            ready_timeout_s=ready_timeout_s,
+        )
+        stop = asyncio.Event()
+        cell_task = asyncio.create_task(launcher.run(stop))
+        try:
             up = asyncio.create_task(launcher.up.wait())
             await asyncio.wait({up, cell_task}, return_when=asyncio.FIRST_COMPLETED)
-            if attempt < PORT_TRIES and _port_taken(cell_task):
-                up.cancel()  # the router never opened: nothing else was started
-                continue
-            break
-        try:
             if cell_task.done():  # it went down before it was up
                 why = f"the cell did not come up: {launcher.failure}"
                 raise LaunchError(why, cell_task.result())

@@ -9,9 +9,14 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import itertools
 import os
 import socket
 import tempfile
+
+_LAUNCHERS = itertools.count()
+"""Numbers the launchers of this process: two cells side by side (a suite's workers) must
+not share an abstract address, as their children have the same names."""
 
 
 class NotifyAddresses:
@@ -20,11 +25,12 @@ class NotifyAddresses:
     def __init__(self, use_files: bool) -> None:
         self._use_files = use_files
         self._dir: tempfile.TemporaryDirectory[str] | None = None
+        self._prefix = f"cableroute-{os.getpid()}-{next(_LAUNCHERS)}"  # one per launcher
 
     def address(self, name: str) -> str:
         """The address for `name` (unique per child start)."""
         if not self._use_files:
-            return f"@cableroute-{os.getpid()}-{name}"
+            return f"@{self._prefix}-{name}"
         if self._dir is None:
             self._dir = tempfile.TemporaryDirectory(prefix="cableroute-notify-")
         return os.path.join(self._dir.name, f"{name}.sock")
