@@ -22,7 +22,7 @@ from shared import keys
 from shared.abort_reasons import AbortReason, RecoveryKind
 from shared.bus import ZenohBus
 from shared.messages import RouteSummary, RoutingStatus, SimDisturbance, SimTruth
-from shared.scene import load_scene
+from shared.scene import load_scene, parse_scene
 
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
@@ -124,3 +124,33 @@ async def test_a_clip_farther_off_ends_named_and_without_collision(
         AbortReason.INSERTION_MISSED,
         AbortReason.CABLE_LOST,
     ), summary.reason
+
+
+@pytest.mark.timeout(500)
+@pytest.mark.parametrize("recovery", [True, False], ids=["escape", "no-recovery"])
+async def test_configuration_iii_without_reshaping_is_routed_by_the_escape(
+    tmp_path: Path, recovery: bool
+) -> None:
+    """The paper's failure case: Configuration III as committed, reshaping off. Without
+    recovery the planner is stuck, as the paper reports; the vortex escape routes it."""
+    data = load_scene(REPO / "deploy" / "scenarios" / "config-3.yaml").model_dump(mode="json")
+    data["planner"]["field"]["reshape"] = False
+    scene = parse_scene(data)
+    summary, truth = await route_once(
+        scene,
+        "field",
+        timeout_s=400,
+        cell=f"e2e-c3-{int(recovery)}",
+        env={"RECORDER_OUTPUT_DIR": str(tmp_path)},
+        recovery=recovery,
+    )
+    assert summary.collisions == 0
+    if not recovery:
+        assert summary.cause is AbortReason.PLANNER_STUCK, summary.reason
+        return
+    assert summary.outcome == "routed", summary.reason
+    entered, recovered = _tally(summary)[RecoveryKind.ESCAPE]
+    assert entered >= 1
+    assert recovered == entered
+    assert truth is not None
+    assert all(truth.captured)
