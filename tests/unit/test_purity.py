@@ -33,6 +33,7 @@ PURE_SHARED = {
 # Pure modules of the CLI layer: they may combine the pure modules of several services.
 PURE_COMMANDS = {
     "services/commands/scene_checks.py",
+    "services/commands/soak_check.py",
     "services/commands/scene_draw.py",
     "services/commands/scene_generator.py",
     "services/commands/scene_shapes.py",
