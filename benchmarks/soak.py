@@ -32,7 +32,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from services.commands.packaged import default_graph
-from services.commands.soak_check import CHECKED, MIN_ROUTES, growth
+from services.commands.soak_check import MIN_ROUTES, growth, is_checked
 from services.commands.soak_run import Soak, same_world_scenes, soak_cell
 from shared.cell_config import load_cell
 from shared.deployment.launcher import LaunchError
@@ -62,7 +62,7 @@ def summary_rows(soak: Soak) -> list[dict[str, object]]:
         if len(values) >= MIN_ROUTES and values[2] > 0:
             g = growth(times, values)
             row["slope_pct_per_h"] = g.slope_pct_per_h
-            if name.rpartition(".")[2] in CHECKED:
+            if is_checked(name):
                 row["failed"] = g.failed
         rows.append(row)
     return rows

@@ -7,7 +7,8 @@ The first routes are left out because caches, pools and lazily opened files sett
 
 Short runs (three routes): a slope over one or two points says nothing, so the check is
 on the step from route 2 to route 3: it fails when v₃ > v₂ · (1 + step_limit), a leak that
-would double the service within about 1 / step_limit routes. It catches a gross leak only.
+would double the service within about 1 / step_limit routes. It catches a gross leak only,
+of RSS, descriptors and sessions (threads move by more than that between routes).
 """
 
 from __future__ import annotations
@@ -22,6 +23,12 @@ LIMIT_PCT_PER_H = 5.0
 BASELINE_ROUTE = 3  # growth is a rate of the value after this route (1-based)
 MIN_ROUTES = BASELINE_ROUTE + 1  # the second half (index n // 2 on) has two points from 4
 CHECKED = ("rss_kb", "fds", "threads", "sessions")  # lag and file size: reported only
+# The soak's own process: its thread pool and each route's session come and go (18-33
+# threads in one 600 s run), so its threads are reported, not checked.
+UNCHECKED = ("router.threads",)
+# Short runs leave threads out: a pool thread or two (10-14 threads a service; sim cell
+# 14-19, robot gateway 14-18 in one 600 s run) is a 10 % step.
+SHORT_CHECKED = ("rss_kb", "fds", "sessions")
 STEP_LIMIT = 0.10  # short runs: route 3 above route 2 by 10 %: doubling in about ten routes
 
 
@@ -63,6 +70,12 @@ def growth(
     slope = float(np.dot(tc, v - v.mean()) / np.dot(tc, tc))  # value per s
     pct = 100.0 * slope * 3600.0 / baseline
     return Growth(pct, baseline, int(t.size), pct >= limit_pct_per_h)
+
+
+def is_checked(series: str, short: bool = False) -> bool:
+    """Whether a series `service.quantity` is checked (in a short run, or a long one)."""
+    quantities = SHORT_CHECKED if short else CHECKED
+    return series not in UNCHECKED and series.rpartition(".")[2] in quantities
 
 
 def step_failed(values: Sequence[float], step_limit: float = STEP_LIMIT) -> bool:

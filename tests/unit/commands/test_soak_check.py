@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from services.commands.soak_check import LIMIT_PCT_PER_H, MIN_ROUTES, growth, step_failed
+from services.commands.soak_check import (
+    LIMIT_PCT_PER_H,
+    MIN_ROUTES,
+    growth,
+    is_checked,
+    step_failed,
+)
 
 TIMES_S = [60.0 * i for i in range(1, 61)]  # a route a minute for an hour
 
@@ -84,3 +90,13 @@ def test_the_step_check_needs_three_finite_positive_values() -> None:
         step_failed([1.0, 1.0])
     with pytest.raises(ValueError, match="finite and positive"):
         step_failed([1.0, float("inf"), 1.0])
+
+
+def test_which_series_are_checked() -> None:
+    assert is_checked("recorder.rss_kb")
+    assert is_checked("recorder.rss_kb", short=True)
+    assert is_checked("sim_cell.threads")
+    assert not is_checked("sim_cell.threads", short=True)
+    assert not is_checked("router.threads")  # the soak's own process
+    assert not is_checked("recorder.lag_ms")
+    assert not is_checked("recorder.file_bytes")
