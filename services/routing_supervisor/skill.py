@@ -37,8 +37,9 @@ class ClipSkill:
     ) -> F64Array:
         """From the grasp `grasp_before_m` before `clip`, fingers closed firmly, press the
         stretch ahead into it; the clipping heading x_E (3,). After `missed` insertions
-        into it missed, the zig-zag reaches (1 + missed)·`sweep_m` across: the clip is not
-        where the narrower one looked."""
+        into it missed, the fingers press with `past_solid_force_n` (held at D) instead of
+        `press_force_n`: the misses recorded let the stretch spring out of the loose
+        fingers during the zig-zag."""
         s = self.s
         tcp = await self.inputs.tcp()
         x_axis = clipping_x_axis(clip, tcp)
@@ -46,7 +47,7 @@ class ClipSkill:
             approach_height_m=s.approach_height_m,
             press_depth_m=s.press_depth_m,
             grasp_before_m=grasp_before_m,
-            sweep_m=s.sweep_m * (1 + missed),
+            sweep_m=s.sweep_m,
             sweep_passes=s.sweep_passes,
             sweep_bias_m=s.sweep_bias_m,
         )
@@ -55,7 +56,8 @@ class ClipSkill:
             if step.loose != loose:
                 loose = step.loose
                 if loose:
-                    await self.link.gripper(opening_d_m, s.press_force_n)
+                    force = s.press_force_n if missed == 0 else s.past_solid_force_n
+                    await self.link.gripper(opening_d_m, force)
                 else:
                     await self.link.gripper(0.0, s.grasp_force_n)
             await self.link.move([step.pose], s.clipping_speed_m_s, f"clipping: {step.name}")
