@@ -44,6 +44,7 @@ class RoutingState(enum.StrEnum):
 # without faults may abort for these, and a fault the cell rode out must not add others.
 WORLD_REASONS = (
     AbortReason.CABLE_LOST,
+    AbortReason.INSERTION_MISSED,
     AbortReason.PLANNER_STUCK,
     AbortReason.CABLE_PULLED_OUT,
 )

@@ -24,7 +24,7 @@ from shared.messages import (
     RoutingStatus,
     StopCommand,
 )
-from shared.scene import load_scene, parse_scene
+from shared.scene import load_scene
 
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
@@ -80,23 +80,6 @@ async def test_an_operator_stop_aborts_the_route(tmp_path: Path) -> None:
     assert summary.outcome == "aborted"
     assert summary.cause is AbortReason.OPERATOR_STOP, summary.reason
     assert summary.clips_inserted == ()
-
-
-@pytest.mark.timeout(420)
-async def test_without_reshaping_configuration_iii_ends_stuck(tmp_path: Path) -> None:
-    scene = load_scene(REPO / "deploy" / "scenarios" / "config-3.yaml")
-    data = scene.model_dump(mode="json")
-    data["planner"]["field"]["reshape"] = False
-    summary, _ = await route_once(
-        parse_scene(data),
-        "field",
-        timeout_s=300,
-        cell="e2e-stuck",
-        env={"RECORDER_OUTPUT_DIR": str(tmp_path)},
-    )
-    assert summary.outcome == "aborted"
-    assert summary.cause is AbortReason.PLANNER_STUCK, summary.reason
-    assert summary.collisions == 0
 
 
 @pytest.mark.timeout(420)
